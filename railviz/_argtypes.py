@@ -9,9 +9,11 @@ from __future__ import annotations
 import argparse
 import math
 
-from railviz._validation import MAX_SAMPLES, MAX_TRACK_LENGTH, MAX_VEHICLES, MAX_MODES
+from railviz._validation import MAX_SAMPLES, MAX_VEHICLES
+from railviz.parameters import FieldInfo, field_info
+from railviz.track import Track
 
-__all__ = ["integer", "positive_int", "nonnegative_int", "jobs", "positive_float", "number",
+__all__ = ["integer", "from_field", "positive_int", "nonnegative_int", "jobs", "positive_float", "number",
            "samples", "modes", "vehicles", "track_length", "filter_cutoff", "out_path"]
 
 
@@ -64,6 +66,14 @@ def number(low: float | None = None, high: float | None = None, *, unit: str = "
     return convert
 
 
+def from_field(info: FieldInfo):
+    """A converter accepting the valid range of a declared parameter (counts as integers)."""
+    if info.integer:
+        return integer(int(info.low), None if info.high is None else int(info.high))
+    return number(info.low, info.high, unit=info.unit,
+                  low_open=info.low is not None and not info.low_inclusive)
+
+
 #: An integer >= 1.
 positive_int = integer(1)
 #: An integer >= 0.
@@ -73,11 +83,11 @@ jobs = integer(1, allow=(-1,), what="a positive integer or -1 (all cores)")
 #: Monte Carlo samples per case.
 samples = integer(1, MAX_SAMPLES)
 #: Rail mode count.
-modes = integer(1, MAX_MODES)
+modes = from_field(field_info(Track, "mode_count"))
 #: Vehicles in a train.
 vehicles = integer(1, MAX_VEHICLES)
 #: Length of a track section [m].
-track_length = number(0.0, MAX_TRACK_LENGTH, unit="m", low_open=True)
+track_length = from_field(field_info(Track, "length"))
 #: Low-pass cut-off of the accelerations [Hz]: 0 for none, else at least 1 Hz (a lower one
 #: would filter away the response itself and makes the filter design singular).
 filter_cutoff = number(1.0, None, unit="Hz", allow_zero=True, why="0: no filter")

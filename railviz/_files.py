@@ -19,14 +19,18 @@ leftovers and those of dead processes from the files of a run still writing
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 __all__ = [
     "TMP_PREFIX",
+    "atomic_path",
     "atomic_write_text",
     "atomic_write_bytes",
+    "atomic_write_csv",
     "default_file_mode",
     "temporary_owner",
     "railviz_version",
@@ -43,6 +47,40 @@ def default_file_mode() -> int:
     return 0o666 & ~mask
 
 
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike, *, suffix: str = ".part"):
+    """A temporary path beside ``path`` for a writer that wants a file name of its own.
+
+    When the ``with`` block ends without an error the temporary file is given the usual mode
+    and moved onto ``path``; otherwise it is removed, so no half-written file is left behind.
+
+    Parameters
+    ----------
+    path : path
+        Target file; its folder must exist.
+    suffix : str, optional
+        Ending of the temporary name (a writer that picks its format by the suffix wants
+        ``path``'s own).
+
+    Yields
+    ------
+    Path
+        The temporary file (it exists, empty).
+    """
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f"{TMP_PREFIX}{os.getpid()}-", suffix=suffix,
+                               dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.chmod(tmp, default_file_mode())  # mkstemp made it 0600
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically, the file readable as ``open()`` would make it.
 
@@ -53,27 +91,30 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
     data : bytes
         The whole new content.
     """
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f"{TMP_PREFIX}{os.getpid()}-", suffix=".part",
-                               dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, default_file_mode())  # mkstemp made it 0600
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:
     """Write ``text`` (UTF-8, newlines as given) to ``path`` atomically; see the module doc."""
     atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def atomic_write_csv(path: str | os.PathLike, frame) -> None:
+    """Write a table as CSV (no index, 9 significant digits) atomically, making its folder.
+
+    Parameters
+    ----------
+    path : path
+        Target file.
+    frame : pandas.DataFrame
+        The table.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, frame.to_csv(index=False, float_format="%.9g"))
 
 
 def temporary_owner(name: str) -> int | None:
@@ -86,8 +127,6 @@ def temporary_owner(name: str) -> int | None:
 
 def railviz_version() -> str:
     """Installed railviz version, read from the package metadata (``"unknown"`` if absent)."""
-    from importlib.metadata import PackageNotFoundError, version
-
     try:
         return version("railviz")
     except PackageNotFoundError:

@@ -16,11 +16,14 @@ here, not by argparse, so the message is one line); no partial file is left behi
 from __future__ import annotations
 
 import math
-import os
-import tempfile
-from pathlib import Path
 
 import numpy as np
+
+import railviz
+from railviz import presets
+from railviz._files import atomic_write_csv
+from railviz._validation import MAX_MODES
+from railviz.frequency_response import RESONANCE_LABELS, resonances
 
 __all__ = ["register"]
 
@@ -57,44 +60,21 @@ def _position(flag: str, text: str):
 
 
 def _track(args):
-    from railviz import presets
-
     track = presets.track(args.track)
     if args.rail:
         track = track.replace(**presets.rail(args.rail).track_fields())
     changes = {"rail_model": args.rail_model}
     if args.modes is not None:
-        changes["mode_count"] = _integer("--modes", args.modes, 1, 5000)
+        changes["mode_count"] = _integer("--modes", args.modes, 1, MAX_MODES)
     return track.replace(**changes)
 
 
-def _write_csv(frame, path: Path) -> None:
-    """Write atomically, readable like any other file (mkstemp makes 0600 files)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            frame.to_csv(fh, index=False, float_format="%.9g")
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def _print_resonances(track) -> None:
-    from railviz.frequency_response import RESONANCE_LABELS, resonances
-
     for key, value in resonances(track).items():
         print(f"  {RESONANCE_LABELS[key]:<48s} {value:8.1f} Hz")
 
 
 def _cmd_receptance(args) -> int:
-    import railviz
-
     fmin = _number("--fmin", args.fmin, 0.0, 1e5, "Hz")
     fmax = _number("--fmax", args.fmax, 0.0, 1e5, "Hz")
     if not fmax > fmin:
@@ -109,7 +89,7 @@ def _cmd_receptance(args) -> int:
                  else np.linspace(0.0, fmax, points))
     result = railviz.receptance(track, frequency, position, response)
     if args.out:
-        _write_csv(result.to_dataframe(), Path(args.out))
+        atomic_write_csv(args.out, result.to_dataframe())
     kind = "point" if result.is_point else "transfer"
     print(f"railviz {railviz.__version__}: {kind} receptance of {track.name} "
           f"({track.rail_model} rail, {result.n_modes} modes), force at "
@@ -126,8 +106,6 @@ def _cmd_receptance(args) -> int:
 
 
 def _cmd_decay_rate(args) -> int:
-    import railviz
-
     fmin = _number("--fmin", args.fmin, 1.0, 1e5, "Hz")
     fmax = _number("--fmax", args.fmax, fmin, 1e5, "Hz")
     points = _integer("--points-per-band", args.points_per_band, 2, 200)
@@ -136,7 +114,7 @@ def _cmd_decay_rate(args) -> int:
                                 position=_position("--position", args.position),
                                 points_per_band=points)
     if args.out:
-        _write_csv(result.to_dataframe(), Path(args.out))
+        atomic_write_csv(args.out, result.to_dataframe())
     span = abs(result.positions[-1] - result.positions[0])
     print(f"railviz {railviz.__version__}: decay rate of {track.name} ({track.rail_model} rail), "
           f"{len(result.positions)} positions over {span:.3g} m "
@@ -149,8 +127,6 @@ def _cmd_decay_rate(args) -> int:
 
 
 def _common(p, fmin: str, fmax: str) -> None:
-    from railviz import presets
-
     p.add_argument("--track", default="alcamo-marsala", help=f"track preset {presets.track_names()}")
     p.add_argument("--rail-model", default="euler", metavar="euler|timoshenko",
                    help="beam theory of the rail (default euler)")

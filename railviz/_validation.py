@@ -19,6 +19,7 @@ __all__ = [
     "MAX_TRACK_LENGTH",
     "MAX_SAMPLES",
     "MAX_TASKS",
+    "MAX_SPEED",
     "check_positive",
     "check_nonnegative",
     "check_finite",
@@ -49,6 +50,9 @@ MAX_SAMPLES = 100_000
 #: Most tasks (cases x samples) in one study [-]: each is a record file in the study folder and
 #: a row held in memory, and 100,000 runs of the paper's case take about a core-day.
 MAX_TASKS = 100_000
+#: Highest running speed [m/s] (720 km/h): twice the fastest wheel-on-rail trains; beyond, the
+#: run's time steps per sleeper bay fall below what resolves the sleeper-passing excitation.
+MAX_SPEED = 200.0
 
 
 class RailvizWarning(UserWarning):

@@ -16,13 +16,22 @@ import textwrap
 import warnings
 from pathlib import Path
 
+import railviz
 from railviz import _argtypes as argtypes
-from railviz._files import atomic_write_text
+from railviz import irregularity as irr
+from railviz import presets
+from railviz._files import atomic_write_csv
 from railviz._validation import without_file_content
+from railviz.parameters import SPEED, field_info
+from railviz.units import kmh_to_m_s, m_s_to_kmh
 
 __all__ = ["main", "build_parser"]
 
-KMH = 1.0 / 3.6
+#: The running speed as ``--speed-kmh`` takes it: the limit of :data:`railviz.parameters.SPEED`.
+_SPEED_KMH = dataclasses.replace(SPEED, name="--speed-kmh", unit="km/h",
+                                 high=float(m_s_to_kmh(SPEED.high)))
+_MODES = field_info(railviz.Track, "mode_count")
+_LENGTH = field_info(railviz.Track, "length")
 
 
 class CliError(Exception):
@@ -41,8 +50,6 @@ class _DefaultsHelpFormatter(argparse.HelpFormatter):
 
 
 def _irregularity_from_args(args):
-    from railviz import irregularity as irr
-
     parts = []
     if args.irregularity and args.irregularity != "none":
         parts.append(irr.RandomProfile(args.irregularity, seed=args.seed))
@@ -67,12 +74,6 @@ def _irregularity_from_args(args):
     return total
 
 
-def _atomic_write_csv(frame, path: Path) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(path, frame.to_csv(index=False, float_format="%.9g"))
-
-
 def _observe_list(text):
     """``--observe 10,32.2`` -> [10.0, 32.2] (None if not given)."""
     if text is None:
@@ -88,12 +89,7 @@ def _observe_list(text):
 
 
 def _cmd_simulate(args) -> int:
-    import railviz
-    from railviz import presets
-
-    from railviz._validation import check_in_range
-
-    check_in_range("--speed-kmh", args.speed_kmh, 0.0, 720.0, "km/h", low_inclusive=False)
+    _SPEED_KMH.check(args.speed_kmh)
     vehicle = presets.vehicle(args.vehicle)
     track = presets.track(args.track)
     train = railviz.Train.of(vehicle, args.vehicles, args.spacing)
@@ -106,13 +102,13 @@ def _cmd_simulate(args) -> int:
         track = railviz.fit_track(track, train, observe=observe)
     irregularity = _irregularity_from_args(args)
     result = railviz.simulate(
-        train, track, args.speed_kmh * KMH, irregularity, dt=args.dt, n_modes=args.modes,
+        train, track, kmh_to_m_s(args.speed_kmh), irregularity, dt=args.dt, n_modes=args.modes,
         initial=args.initial, filter_cutoff=None if args.filter <= 0 else args.filter,
         progress=not args.quiet, observe=observe, start=args.start, stop=args.stop,
         end_distance=args.end_distance,
     )
     if args.out:
-        _atomic_write_csv(result.to_dataframe(), Path(args.out))
+        atomic_write_csv(args.out, result.to_dataframe())
     print(f"railviz {railviz.__version__}: {result.description['vehicle']} on {track.name} "
           f"at {args.speed_kmh:g} km/h, irregularity: {result.description['irregularity']}")
     for note in result.description["resolution"]:
@@ -156,8 +152,6 @@ def _format_value(value) -> str:
 
 def _print_preset(name: str) -> None:
     """One preset: its source, its parameters with units, then the values derived from them."""
-    from railviz import presets
-
     model = presets.get(name)
     kind = "vehicle" if isinstance(model, presets.Vehicle) else "track"
     print(f"{model.name}  ({kind})")
@@ -168,7 +162,8 @@ def _print_preset(name: str) -> None:
         if f.name in ("name", "source"):
             continue
         value = getattr(model, f.name)
-        unit = presets.UNITS.get(f.name, "-")
+        info = field_info(model, f.name)
+        unit = info.unit if info is not None else "-"
         if value is None:
             text, note = "default", _DEFAULT_RULES.get(f.name, "")
         else:
@@ -180,8 +175,6 @@ def _print_preset(name: str) -> None:
 
 
 def _cmd_presets(args) -> int:
-    from railviz import presets
-
     if args.name:
         _print_preset(args.name)
         return 0
@@ -196,13 +189,11 @@ def _cmd_presets(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``railviz`` command."""
-    from railviz import __version__, irregularity, presets
-
     parser = argparse.ArgumentParser(
         prog="railviz",
         description="Vertical dynamic interaction of railway vehicles and track.",
     )
-    parser.add_argument("--version", action="version", version=f"railviz {__version__}")
+    parser.add_argument("--version", action="version", version=f"railviz {railviz.__version__}")
     # Every subcommand's --help shows the defaults.
     sub = parser.add_subparsers(
         dest="command", required=True,
@@ -217,10 +208,11 @@ def build_parser() -> argparse.ArgumentParser:
                      help="distance between vehicle centres [m] (default: vehicle length)")
     sim.add_argument("--track", default="alcamo-marsala", help=f"track preset {presets.track_names()}")
     sim.add_argument("--track-length", type=argtypes.track_length, default=None,
-                     help="override the track section's length [m]")
-    sim.add_argument("--speed-kmh", type=float, default=90.0, help="speed [km/h]")
+                     help=f"override the track section's length l [m], {_LENGTH.range_text}")
+    sim.add_argument("--speed-kmh", type=float, default=90.0,
+                     help=f"running speed V [km/h], {_SPEED_KMH.range_text}")
     sim.add_argument("--irregularity", default="none",
-                     help=f"random profile spectrum, one of {irregularity.spectrum_names()} or none")
+                     help=f"random profile spectrum, one of {irr.spectrum_names()} or none")
     sim.add_argument("--seed", type=int, default=1, help="seed of the random profile's phases")
     sim.add_argument("--profile", default=None,
                      help="CSV file of chainage [m] and vertical deviation [m] (added)")
@@ -231,12 +223,14 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--roughness", action="append", nargs="?", const="",
                      metavar="rail=NAME,wheel=NAME,seed=S,offset=DB,wavelength_min=M",
                      help="random short-wave wheel/rail roughness from one-third-octave "
-                          f"spectra {irregularity.roughness_spectrum_names()} (repeatable)")
+                          f"spectra {irr.roughness_spectrum_names()} (repeatable)")
     sim.add_argument("--corrugation", action="append",
                      metavar="wavelength=W,depth=D[,length=L,position=X]",
                      help="rail corrugation, metres; periodic without length (repeatable)")
     sim.add_argument("--dt", type=float, default=1e-4, help="time step [s]")
-    sim.add_argument("--modes", type=argtypes.modes, default=None, help="number of rail modes")
+    sim.add_argument("--modes", type=argtypes.modes, default=None,
+                     help=f"{_MODES.description} {_MODES.symbol}, {_MODES.range_text} "
+                          "(default: the track's, round(2 l / l_s))")
     sim.add_argument("--initial", choices=["static", "rest"], default="static",
                      help="start from static equilibrium (default) or from rest as the paper")
     sim.add_argument("--filter", type=argtypes.filter_cutoff, default=500.0,

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from railviz._validation import check_array_finite, check_in_range, check_integer
+from railviz._validation import MAX_MODES, check_array_finite, check_in_range, check_integer
 from railviz.rail import RailModes, rail_modes, timoshenko_frequencies
 from railviz.track import Track
 
@@ -316,7 +316,7 @@ def _resolve(track: Track, rail_model, n_modes) -> tuple[Track, RailModes]:
     if rail_model is not None:
         track = track.replace(rail_model=rail_model)
     if n_modes is not None:
-        track = track.replace(mode_count=check_integer("n_modes", n_modes, 1, 5000))
+        track = track.replace(mode_count=check_integer("n_modes", n_modes, 1, MAX_MODES))
     return track, rail_modes(track)
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 
+from railviz.parameters import field_info, fields_info
 from railviz.rail import RailSection
 from railviz.track import Track, hertz_constant
 from railviz.vehicle import Vehicle
@@ -246,46 +247,10 @@ _TRACKS = {
               UIC60_ELASTIC_CLAY)
 }
 
-#: Unit of every parameter of :class:`Vehicle` and :class:`Track`.
-UNITS = {
-    "car_body_mass": "kg",
-    "car_body_pitch_inertia": "kg m^2",
-    "bogie_mass": "kg",
-    "bogie_pitch_inertia": "kg m^2",
-    "wheelset_mass": "kg",
-    "primary_stiffness": "N/m",
-    "primary_damping": "N s/m",
-    "secondary_stiffness": "N/m",
-    "secondary_damping": "N s/m",
-    "half_bogie_spacing": "m",
-    "half_wheelbase": "m",
-    "wheel_radius": "m",
-    "length": "m",
-    "rail_share": "-",
-    "rail_bending_stiffness": "N m^2",
-    "rail_mass": "kg/m",
-    "sleeper_spacing": "m",
-    "rail_pad_stiffness": "N/m",
-    "rail_pad_damping": "N s/m",
-    "sleeper_mass": "kg",
-    "ballast_stiffness": "N/m",
-    "ballast_damping": "N s/m",
-    "ballast_mass": "kg",
-    "ballast_shear_stiffness": "N/m",
-    "ballast_shear_damping": "N s/m",
-    "subgrade_stiffness": "N/m",
-    "subgrade_damping": "N s/m",
-    "sleeper_count": "-",
-    "first_sleeper": "m",
-    "mode_count": "-",
-    "rail_head_radius": "m",
-    "hertz_constant": "N/m^1.5",
-    "rail_model": "-",
-    "rail_shear_modulus": "Pa",
-    "rail_shear_coefficient": "-",
-    "rail_area": "m^2",
-    "rail_second_moment": "m^4",
-}
+#: Unit of every parameter of :class:`Vehicle` and :class:`Track` (from their declarations,
+#: :func:`railviz.parameters.fields_info`; ``rail_model`` is a name, ``"-"``).
+UNITS = {name: info.unit for model in (Vehicle, Track)
+         for name, info in fields_info(model).items()} | {"rail_model": "-"}
 
 
 def _lookup(table: dict, name: str, kind: str):
@@ -430,6 +395,11 @@ def derived(name_or_model) -> dict:
     return _derived_vehicle(model)
 
 
+def _unit(model, name: str) -> str:
+    info = field_info(model, name)
+    return info.unit if info is not None else "-"
+
+
 def describe(name_or_model) -> dict:
     """Parameters of a preset (or of any Vehicle/Track) as ``{name: (value, unit)}``.
 
@@ -453,7 +423,7 @@ def describe(name_or_model) -> dict:
     for f in dataclasses.fields(model):
         if f.name in ("name", "source"):
             continue
-        out[f.name] = (getattr(model, f.name), UNITS.get(f.name, "-"))
+        out[f.name] = (getattr(model, f.name), _unit(model, f.name))
     for key, (value, unit, _meaning) in derived(model).items():
         out[key] = (value, unit)
     return out

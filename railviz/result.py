@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from railviz.units import m_s_to_kmh
+
 __all__ = ["Result", "SolverReport", "PointResponse", "MAXIMA_KEYS", "ABSOLUTE_OUTPUTS",
            "DYNAMIC_OUTPUTS"]
 
@@ -232,7 +234,7 @@ class Result:
         d = self.description
         where = ", ".join(f"{p.position:g}" for p in self.points) or "mid-track"
         return (f"Result({d.get('vehicle', '?')} on {d.get('track', '?')} at "
-                f"{self.speed * 3.6:.4g} km/h, {len(self.time)} steps of {self.report.dt:g} s, "
+                f"{m_s_to_kmh(self.speed):.4g} km/h, {len(self.time)} steps of {self.report.dt:g} s, "
                 f"{self.n_wheels} wheels, observed at {where} m)")
 
     def at(self, position: float) -> PointResponse:

@@ -30,10 +30,12 @@ import numpy as np
 from railviz import newmark, solver
 from railviz._validation import MAX_MODES, check_in_range, check_integer, check_positive
 from railviz.irregularity import RandomProfile, resolution_check
+from railviz.parameters import SPEED
 from railviz.result import PointResponse, Result, SolverReport
 from railviz.solver import SimulationDivergedError
 from railviz.solver.operators import MAX_DENSE_DOF, on_sleeper_grid
 from railviz.track import Track
+from railviz.units import m_s_to_kmh
 from railviz.vehicle import STANDARD_GRAVITY, as_train
 
 # SimulationDivergedError (railviz.solver) is importable from here too.
@@ -507,7 +509,7 @@ def check_run(vehicle, track: Track, speed: float, irregularity=None, *, dt: flo
     train = as_train(vehicle)
     if not isinstance(track, Track):
         raise ValueError(f"track must be a Track, got {type(track).__name__}")
-    speed = check_in_range("speed", speed, 0.0, 200.0, "m/s", low_inclusive=False)
+    speed = SPEED.check(speed)
     dt = check_positive("dt", dt, "s")
     gravity = check_positive("gravity", gravity, "m/s^2")
     if n_modes is not None:
@@ -665,7 +667,7 @@ def simulate(
             from tqdm.auto import tqdm
 
             bar = tqdm(total=run.n_steps, unit="step",
-                       desc=f"{run.problem.train.name} @ {run.speed * 3.6:.0f} km/h")
+                       desc=f"{run.problem.train.name} @ {m_s_to_kmh(run.speed):.0f} km/h")
         try:
             rec = integrator.integrate(run, points, callback=callback, progress=bar)
         except SimulationDivergedError as err:

@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 
 from railviz._validation import check_integer
+from railviz.units import kmh_to_m_s, m_s_to_kmh
 from railviz.sensitivity._trainer import glorot_init
 from railviz.sensitivity._vocabulary import (
     ABSOLUTE_OUTPUTS,
@@ -47,7 +48,7 @@ def _factorial_rows() -> list[dict]:
         row = dict(case_id=f"case-{k:03d}", **dict(zip(names, combo)))
         for f, level in zip(names, combo):
             row.update(PAPER_LEVELS[f][level])
-        row["speed_m_s"] = row["speed_kmh"] / 3.6
+        row["speed_m_s"] = kmh_to_m_s(row["speed_kmh"])
         row["track"] = f"uic60-{row['fastener']}-{row['ground']}"
         rows.append(row)
     return rows
@@ -60,7 +61,7 @@ def _independent_rows(n_cases: int, rng: np.random.Generator) -> list[dict]:
         for name, (lo, hi) in paper_input_ranges().items():
             row[name] = float(rng.uniform(lo, hi))
         row["irregularity_code"] = int(rng.integers(1, 3))
-        row["speed_kmh"] = row["speed_m_s"] * 3.6
+        row["speed_kmh"] = m_s_to_kmh(row["speed_m_s"])
         rows.append(row)
     return rows
 

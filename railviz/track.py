@@ -23,9 +23,9 @@ from railviz._validation import (
     MAX_TRACK_LENGTH,
     check_in_range,
     check_integer,
-    check_nonnegative,
     check_positive,
 )
+from railviz.parameters import check_fields, quantity
 from railviz.rail import RAIL_MODELS, STEEL_DENSITY, STEEL_YOUNG_MODULUS
 
 __all__ = ["Track", "hertz_constant", "STEEL_SHEAR_MODULUS", "STEEL_POISSON_RATIO"]
@@ -91,27 +91,6 @@ def hertz_constant(
             )
         re = math.sqrt(r * rho * rt / (rho - r))
     return 4.0 * g * math.sqrt(re) / (3.0 * (1.0 - nu))
-
-
-_POSITIVE = {
-    "rail_bending_stiffness": "N m^2",
-    "rail_mass": "kg/m",
-    "length": "m",
-    "sleeper_spacing": "m",
-    "rail_pad_stiffness": "N/m",
-    "sleeper_mass": "kg",
-    "ballast_stiffness": "N/m",
-    "rail_head_radius": "m",
-    "rail_shear_modulus": "Pa",
-}
-_NONNEGATIVE = {
-    "rail_pad_damping": "N s/m",
-    "ballast_damping": "N s/m",
-    "ballast_shear_stiffness": "N/m",
-    "ballast_shear_damping": "N s/m",
-    "subgrade_stiffness": "N/m",
-    "subgrade_damping": "N s/m",
-}
 
 
 @dataclass(frozen=True)
@@ -188,37 +167,51 @@ class Track:
     """
 
     name: str
-    rail_bending_stiffness: float
-    rail_mass: float
-    length: float
-    sleeper_spacing: float
-    rail_pad_stiffness: float
-    rail_pad_damping: float
-    sleeper_mass: float
-    ballast_stiffness: float
-    ballast_damping: float
-    ballast_mass: float | None
-    ballast_shear_stiffness: float
-    ballast_shear_damping: float
-    subgrade_stiffness: float
-    subgrade_damping: float
-    sleeper_count: int | None = None
-    first_sleeper: float = 0.0
-    mode_count: int | None = None
-    rail_head_radius: float = 0.3
-    hertz_constant: float | None = None
+    rail_bending_stiffness: float = quantity("N m^2", "EI", "rail bending stiffness", low=0.0,
+                                             low_inclusive=False)
+    rail_mass: float = quantity("kg/m", "m_r", "rail mass per metre", low=0.0, low_inclusive=False)
+    # The modal rail's dense matrices grow as l^2: the limit keeps a request within memory.
+    length: float = quantity("m", "l", "track length", low=0.0, high=MAX_TRACK_LENGTH,
+                             low_inclusive=False)
+    sleeper_spacing: float = quantity("m", "l_s", "sleeper spacing", low=0.0, low_inclusive=False)
+    rail_pad_stiffness: float = quantity("N/m", "K_p", "rail pad stiffness", low=0.0,
+                                         low_inclusive=False)
+    rail_pad_damping: float = quantity("N s/m", "C_p", "rail pad damping", low=0.0)
+    sleeper_mass: float = quantity("kg", "M_s", "sleeper mass", low=0.0, low_inclusive=False)
+    ballast_stiffness: float = quantity("N/m", "K_b", "ballast stiffness", low=0.0,
+                                        low_inclusive=False)
+    ballast_damping: float = quantity("N s/m", "C_b", "ballast damping", low=0.0)
+    ballast_mass: float | None = quantity("kg", "M_b", "ballast mass", low=0.0,
+                                          low_inclusive=False, optional=True)
+    ballast_shear_stiffness: float = quantity("N/m", "K_w", "ballast shear stiffness", low=0.0)
+    ballast_shear_damping: float = quantity("N s/m", "C_w", "ballast shear damping", low=0.0)
+    subgrade_stiffness: float = quantity("N/m", "K_f", "subgrade stiffness", low=0.0)
+    subgrade_damping: float = quantity("N s/m", "C_f", "subgrade damping", low=0.0)
+    # The upper limits of these two depend on length and spacing: checked in __post_init__.
+    sleeper_count: int | None = quantity("-", "N", "sleepers", low=3, integer=True,
+                                         optional=True, default=None)
+    first_sleeper: float = quantity("m", "", "first sleeper position", low=0.0, default=0.0)
+    mode_count: int | None = quantity("-", "K", "rail modes", low=1, high=MAX_MODES,
+                                      integer=True, optional=True, default=None)
+    rail_head_radius: float = quantity("m", "R_t", "rail head radius", low=0.0,
+                                       low_inclusive=False, default=0.3)
+    # Outside this range a given C_H is a unit mistake (N/mm^1.5, kN/m^1.5), not a contact.
+    hertz_constant: float | None = quantity("N/m^1.5", "C_H", "Hertz constant", low=1e8,
+                                            high=1e13, optional=True, default=None)
     rail_model: str = "euler"
-    rail_shear_modulus: float = STEEL_SHEAR_MODULUS
-    rail_shear_coefficient: float = 0.4
-    rail_area: float | None = None
-    rail_second_moment: float | None = None
+    rail_shear_modulus: float = quantity("Pa", "G", "rail shear modulus", low=0.0,
+                                         low_inclusive=False, default=STEEL_SHEAR_MODULUS)
+    rail_shear_coefficient: float = quantity("-", "k", "rail shear coefficient", low=0.0,
+                                             high=1.0, low_inclusive=False, default=0.4)
+    rail_area: float | None = quantity("m^2", "A", "rail cross-section area", low=0.0,
+                                       low_inclusive=False, optional=True, default=None)
+    rail_second_moment: float | None = quantity("m^4", "I", "rail second moment of area",
+                                                low=0.0, low_inclusive=False, optional=True,
+                                                default=None)
     source: str = field(default="", compare=False)
 
     def __post_init__(self):
-        for name, unit in _POSITIVE.items():
-            object.__setattr__(self, name, check_positive(name, getattr(self, name), unit))
-        for name, unit in _NONNEGATIVE.items():
-            object.__setattr__(self, name, check_nonnegative(name, getattr(self, name), unit))
+        check_fields(self)
         if self.ballast_mass is None:
             for name in ("ballast_shear_stiffness", "ballast_shear_damping",
                          "subgrade_stiffness", "subgrade_damping"):
@@ -228,38 +221,15 @@ class Track:
                         f"got {getattr(self, name)!r}"
                     )
         else:
-            object.__setattr__(
-                self, "ballast_mass", check_positive("ballast_mass", self.ballast_mass, "kg")
-            )
             check_positive("subgrade_stiffness", self.subgrade_stiffness, "N/m")
-        if self.length > MAX_TRACK_LENGTH:  # the modal rail's dense matrices grow as l^2
-            raise ValueError(
-                f"length must be <= {MAX_TRACK_LENGTH:g} m [m] (the rail's mode count and "
-                f"dense matrices grow with it), got {self.length!r}"
-            )
         if self.sleeper_spacing > self.length / 2:
             raise ValueError(
                 f"sleeper_spacing must be <= length / 2 = {self.length / 2:g} m [m], "
                 f"got {self.sleeper_spacing!r}"
             )
-        first = check_in_range("first_sleeper", self.first_sleeper, 0.0, self.sleeper_spacing, "m")
-        object.__setattr__(self, "first_sleeper", first)
+        check_in_range("first_sleeper", self.first_sleeper, 0.0, self.sleeper_spacing, "m")
         if self.sleeper_count is not None:
-            object.__setattr__(
-                self,
-                "sleeper_count",
-                check_integer("sleeper_count", self.sleeper_count, 3, self._max_sleepers),
-            )
-        if self.mode_count is not None:
-            object.__setattr__(
-                self, "mode_count", check_integer("mode_count", self.mode_count, 1, MAX_MODES)
-            )
-        if self.hertz_constant is not None:
-            object.__setattr__(
-                self,
-                "hertz_constant",
-                check_in_range("hertz_constant", self.hertz_constant, 1e8, 1e13, "N/m^1.5"),
-            )
+            check_integer("sleeper_count", self.sleeper_count, 3, self._max_sleepers)
         self._check_rail_section()
 
     def _check_rail_section(self):
@@ -268,12 +238,6 @@ class Track:
                 f"rail_model must be one of {', '.join(repr(m) for m in RAIL_MODELS)}, "
                 f"got {self.rail_model!r}"
             )
-        object.__setattr__(self, "rail_shear_coefficient", check_in_range(
-            "rail_shear_coefficient", self.rail_shear_coefficient, 0.0, 1.0, "-",
-            low_inclusive=False))
-        for name, unit in (("rail_area", "m^2"), ("rail_second_moment", "m^4")):
-            if getattr(self, name) is not None:
-                object.__setattr__(self, name, check_positive(name, getattr(self, name), unit))
         area, second = self.rail_section
         # A section is steel: its implied density and Young's modulus must be those of a solid.
         density = self.rail_mass / area

@@ -20,32 +20,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from railviz._validation import (
-    MAX_VEHICLES,
-    check_in_range,
-    check_nonnegative,
-    check_positive,
-)
+from railviz._validation import MAX_VEHICLES, check_integer, check_positive
+from railviz.parameters import check_fields, quantity
 
 __all__ = ["Vehicle", "Train", "STANDARD_GRAVITY"]
 
 #: Standard acceleration of gravity [m/s^2].
 STANDARD_GRAVITY = 9.81
-
-_POSITIVE = {
-    "car_body_mass": "kg",
-    "car_body_pitch_inertia": "kg m^2",
-    "bogie_mass": "kg",
-    "bogie_pitch_inertia": "kg m^2",
-    "wheelset_mass": "kg",
-    "primary_stiffness": "N/m",
-    "secondary_stiffness": "N/m",
-    "half_bogie_spacing": "m",
-    "half_wheelbase": "m",
-    "wheel_radius": "m",
-}
-_NONNEGATIVE = {"primary_damping": "N s/m", "secondary_damping": "N s/m"}
-
 
 @dataclass(frozen=True)
 class Vehicle:
@@ -95,32 +76,31 @@ class Vehicle:
     """
 
     name: str
-    car_body_mass: float
-    car_body_pitch_inertia: float
-    bogie_mass: float
-    bogie_pitch_inertia: float
-    wheelset_mass: float
-    primary_stiffness: float
-    primary_damping: float
-    secondary_stiffness: float
-    secondary_damping: float
-    half_bogie_spacing: float
-    half_wheelbase: float
-    wheel_radius: float
-    length: float | None = None
-    rail_share: float = 0.5
+    car_body_mass: float = quantity("kg", "M_c", "car body mass", low=0.0, low_inclusive=False)
+    car_body_pitch_inertia: float = quantity("kg m^2", "J_c", "car body pitch inertia", low=0.0,
+                                             low_inclusive=False)
+    bogie_mass: float = quantity("kg", "M_t", "bogie mass", low=0.0, low_inclusive=False)
+    bogie_pitch_inertia: float = quantity("kg m^2", "J_t", "bogie pitch inertia", low=0.0,
+                                          low_inclusive=False)
+    wheelset_mass: float = quantity("kg", "M_w", "wheelset mass", low=0.0, low_inclusive=False)
+    primary_stiffness: float = quantity("N/m", "K_s1", "primary suspension stiffness", low=0.0,
+                                        low_inclusive=False)
+    primary_damping: float = quantity("N s/m", "C_s1", "primary suspension damping", low=0.0)
+    secondary_stiffness: float = quantity("N/m", "K_s2", "secondary suspension stiffness",
+                                          low=0.0, low_inclusive=False)
+    secondary_damping: float = quantity("N s/m", "C_s2", "secondary suspension damping", low=0.0)
+    half_bogie_spacing: float = quantity("m", "l_c", "half bogie spacing", low=0.0,
+                                         low_inclusive=False)
+    half_wheelbase: float = quantity("m", "l_t", "half wheelbase", low=0.0, low_inclusive=False)
+    wheel_radius: float = quantity("m", "r", "wheel radius", low=0.0, low_inclusive=False)
+    length: float | None = quantity("m", "", "vehicle length", low=0.0, low_inclusive=False,
+                                    optional=True, default=None)
+    rail_share: float = quantity("-", "", "share on the modelled rail", low=0.0, high=1.0,
+                                 low_inclusive=False, default=0.5)
     source: str = field(default="", compare=False)
 
     def __post_init__(self):
-        for name, unit in _POSITIVE.items():
-            object.__setattr__(self, name, check_positive(name, getattr(self, name), unit))
-        for name, unit in _NONNEGATIVE.items():
-            object.__setattr__(self, name, check_nonnegative(name, getattr(self, name), unit))
-        object.__setattr__(
-            self,
-            "rail_share",
-            check_in_range("rail_share", self.rail_share, 0.0, 1.0, "-", low_inclusive=False),
-        )
+        check_fields(self)
         if self.half_wheelbase >= self.half_bogie_spacing:
             raise ValueError(
                 "half_wheelbase must be < half_bogie_spacing "
@@ -129,13 +109,10 @@ class Vehicle:
             )
         if self.length is None:
             object.__setattr__(self, "length", self.wheel_span + 5.0)
-        else:
-            length = check_positive("length", self.length, "m")
-            if length < self.wheel_span:
-                raise ValueError(
-                    f"length must be >= the wheel span {self.wheel_span:g} m [m], got {length!r}"
-                )
-            object.__setattr__(self, "length", length)
+        elif self.length < self.wheel_span:
+            raise ValueError(
+                f"length must be >= the wheel span {self.wheel_span:g} m [m], got {self.length!r}"
+            )
 
     n_dof = 10
     n_wheels = 4
@@ -239,8 +216,6 @@ class Train:
     @classmethod
     def of(cls, vehicle: Vehicle, n: int, spacing: float | None = None) -> "Train":
         """A train of ``n`` identical vehicles, centres ``spacing`` apart (default: its length) [m]."""
-        from railviz._validation import check_integer
-
         n = check_integer("n_vehicles", n, 1, MAX_VEHICLES)
         s = vehicle.length if spacing is None else spacing
         return cls(vehicles=(vehicle,) * n, spacing=(s,) * (n - 1))

@@ -12,6 +12,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from railviz._files import atomic_write_text
 from railviz._validation import RailvizWarning, check_array_finite
 
 from .base import Irregularity, evaluation_points, plain
@@ -277,7 +278,7 @@ class MeasuredProfile(Irregularity):
         """Write the profile as ``chainage_m,deviation_m`` lines (full float precision)."""
         lines = ["chainage_m,deviation_m"]
         lines += [f"{x!r},{z!r}" for x, z in zip(self.chainage.tolist(), self.values.tolist())]
-        Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
+        atomic_write_text(path, "\n".join(lines) + "\n")
 
     def deviation(self, position, travelled, wheel_index) -> np.ndarray:
         """``Z0`` [m] at ``position``, linear interpolation between the measured points."""
@@ -301,8 +302,6 @@ class MeasuredProfile(Irregularity):
             f"measured profile{origin}, {self.chainage.size} points, chainage "
             f"{self.chainage[0]:g}-{self.chainage[-1]:g} m"
         )
-
-
 
 
 # The inline form of a profile (its points) is a kind of its own in the plain data.

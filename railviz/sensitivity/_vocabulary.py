@@ -24,6 +24,7 @@ import pandas as pd
 
 from railviz.result import ABSOLUTE_OUTPUTS, DYNAMIC_OUTPUTS
 from railviz.studies.case import INPUT_COLUMNS
+from railviz.units import kmh_to_m_s
 
 __all__ = [
     "INPUTS",
@@ -164,7 +165,7 @@ def paper_input_ranges() -> dict[str, tuple[float, float]]:
             for name, v in values.items():
                 lo, hi = ranges.get(name, (np.inf, -np.inf))
                 ranges[name] = (min(lo, float(v)), max(hi, float(v)))
-    speeds = [float(s) / 3.6 for s in PAPER_LEVELS["speed_kmh"]]
+    speeds = [kmh_to_m_s(float(s)) for s in PAPER_LEVELS["speed_kmh"]]
     ranges["speed_m_s"] = (min(speeds), max(speeds))
     return {name: ranges[name] for name in INPUTS}
 

@@ -8,10 +8,10 @@ half-written (each is written to a temporary name and renamed when complete).
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
+
+from railviz._files import atomic_path
 
 from . import plots
 from .ann import DEFAULT_METHOD, METHODS
@@ -45,20 +45,12 @@ def save_chart(obj, path, title: str | None = None) -> Path:
     if fmt not in ("html", "png", "svg"):
         raise ValueError(f"chart format must be html, png or svg, got {path.suffix!r} ({path})")
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=path.suffix)
-    os.close(fd)
-    try:
+    # hv.save picks the format by the file name's suffix: the temporary name keeps it.
+    with atomic_path(path, suffix=path.suffix) as tmp:
         if fmt == "html":
-            hv.save(obj, tmp, backend="bokeh", resources="inline", title=title or path.stem)
+            hv.save(obj, str(tmp), backend="bokeh", resources="inline", title=title or path.stem)
         else:
-            hv.save(obj, tmp, backend="matplotlib", fmt=fmt)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+            hv.save(obj, str(tmp), backend="matplotlib", fmt=fmt)
     return path
 
 

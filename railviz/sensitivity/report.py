@@ -16,12 +16,12 @@
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from railviz._files import atomic_write_text
 
 from ._vocabulary import (
     CONFOUNDED_PAIRS,
@@ -524,17 +524,7 @@ def write_report(path, ann: AnnSensitivityResult | None = None, factorial: Sobol
 def _write_text(path: Path, text: str) -> None:
     """Write atomically with the usual file mode (no half-written report is left behind)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write_text(path, text)
 
 
 # --------------------------------------------------------------------------------------------

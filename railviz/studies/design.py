@@ -44,6 +44,7 @@ from railviz.irregularity import RandomProfile, find_spectrum
 from railviz.studies.case import NO_SEED, Case
 from railviz.studies.schema import INPUT_COLUMNS
 from railviz.studies.validate import check_case
+from railviz.units import kmh_to_m_s
 
 __all__ = [
     "Study",
@@ -277,7 +278,7 @@ def factorial(base: Case, **factors: Sequence) -> list[Case]:
         labels = dict(base.labels)
         if "speed_kmh" in changes:
             kmh = changes.pop("speed_kmh")
-            changes["speed"] = float(kmh) / 3.6
+            changes["speed"] = kmh_to_m_s(float(kmh))
             labels["speed_kmh"] = float(kmh)
         elif "speed" in changes:
             labels.pop("speed_kmh", None)
