@@ -81,7 +81,7 @@ nitpicky = False
 # reference/other, so that modules can move without breaking the build. A package is
 # documented by its ``__all__``, not module by module.
 REFERENCE_PAGES = {
-    "reference/models": ["vehicle", "track", "rail", "irregularity", "presets", "units"],
+    "reference/models": ["vehicle", "track", "rail", "irregularity", "presets", "parameters", "units"],
     "reference/solver": ["assembly", "newmark", "solver", "static_states", "simulation",
                          "result", "frequency_response"],
     "reference/studies": ["studies"],

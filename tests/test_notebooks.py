@@ -13,13 +13,12 @@ import json
 import re
 from pathlib import Path
 
+import nbclient
+import nbformat
 import numpy as np
 import pytest
 
-nbformat = pytest.importorskip("nbformat")
-nbclient = pytest.importorskip("nbclient")
-
-from railviz import presets  # noqa: E402
+from railviz import presets
 
 NOTEBOOKS = Path(__file__).resolve().parent.parent / "notebooks"
 NAMES = ["01_validation_case.ipynb", "02_speed_and_stiffness.ipynb", "03_defects_and_trains.ipynb",

@@ -19,6 +19,7 @@ from pathlib import Path
 import cloudpickle
 import numpy as np
 import pandas as pd
+import psutil  # a dependency of dask.distributed
 import pytest
 
 from railviz.irregularity import RandomProfile
@@ -375,7 +376,6 @@ def _wait_running(proc, out, timeout=120.0, records=0):
 
 
 def _descendants(pid):
-    psutil = pytest.importorskip("psutil")
     return psutil.Process(pid).children(recursive=True)
 
 

@@ -4,6 +4,7 @@ import argparse
 
 import pytest
 
+from railviz import cli
 from railviz.sensitivity import _cli
 from railviz.testing import synthetic_study_table
 
@@ -78,7 +79,6 @@ def test_cli_two_sided_reading(study_dir, tmp_path, capsys):
 
 
 def test_cli_is_registered_in_railviz_cli(study_dir, tmp_path):
-    cli = pytest.importorskip("railviz.cli")
     code = cli.main(["sensitivity", str(study_dir), "--out", str(tmp_path / "o"), "--no-ann",
                      "--bootstrap", "10", "--no-plots", "--no-progress"])
     assert code == 0

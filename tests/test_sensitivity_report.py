@@ -3,6 +3,7 @@
 import subprocess
 import sys
 
+import holoviews as hv
 import numpy as np
 import pandas as pd
 import pytest
@@ -154,8 +155,6 @@ def test_load_precomputed_names_the_regeneration_command(tmp_path):
 
 
 def test_bar_charts(results):
-    hv = pytest.importorskip("holoviews")
-    pytest.importorskip("bokeh")
     from railviz.sensitivity import plots
 
     ann, fac, sim = results
@@ -197,8 +196,6 @@ def test_bar_charts(results):
 
 
 def test_charts_are_written_offline_as_html_and_png(results, tmp_path):
-    pytest.importorskip("holoviews")
-    pytest.importorskip("matplotlib")
     from railviz.sensitivity import plots
     from railviz.sensitivity.figures import save_chart
 

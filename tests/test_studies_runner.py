@@ -9,6 +9,7 @@ import os
 import sys
 
 import cloudpickle
+import dask
 import numpy as np
 import pandas as pd
 import pytest
@@ -273,8 +274,6 @@ def test_run_cases_refuses_to_drop_lost_tasks():
 
 
 def test_lost_dask_worker_keeps_the_others(tmp_path):
-    dask = pytest.importorskip("dask")
-    pytest.importorskip("dask.distributed")
     study = make_study(6)
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
         run = run_study(study, tmp_path, n_jobs=2, local_cluster=True, progress=False,

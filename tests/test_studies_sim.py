@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from dask import distributed
 
 from railviz.result import ABSOLUTE_OUTPUTS
 from railviz.studies import (
@@ -79,7 +80,6 @@ def test_case_that_cannot_start_refuses_the_study_before_anything_runs(tmp_path,
 
 
 def test_local_cluster_gives_the_same_table(tmp_path, small_cases):
-    pytest.importorskip("dask.distributed")
     study = Study(tuple(small_cases[:4]), n_samples=2, seed=1)
     local = run_study(study, tmp_path / "local", n_jobs=2, progress=False).table
     dask = run_study(study, tmp_path / "dask", n_jobs=2, local_cluster=True, progress=False)
@@ -88,7 +88,6 @@ def test_local_cluster_gives_the_same_table(tmp_path, small_cases):
 
 
 def test_scheduler_address_gives_the_same_table(tmp_path, small_cases):
-    distributed = pytest.importorskip("dask.distributed")
     cases = small_cases[4:6]
     local = run_cases(cases, n_jobs=1)
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=None,

@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 
 from railviz.result import ABSOLUTE_OUTPUTS, DYNAMIC_OUTPUTS
+from railviz.studies import schema
 from railviz.studies.case import INPUT_COLUMNS
 from railviz.units import kmh_to_m_s
 
@@ -50,16 +51,8 @@ __all__ = [
 
 #: The paper's eight network inputs (section 3.2), as study-table columns.
 INPUTS: tuple[str, ...] = INPUT_COLUMNS
-INPUT_SYMBOLS = {
-    "speed_m_s": "V",
-    "rail_pad_damping_N_s_m": "Cp",
-    "rail_pad_stiffness_N_m": "Kp",
-    "vehicle_mass_kg": "Mv",
-    "secondary_stiffness_N_m": "Ks2",
-    "subgrade_stiffness_N_m": "Kf",
-    "subgrade_damping_N_s_m": "Cf",
-    "irregularity_code": "Irr",
-}
+#: The paper's symbol of each input (from the study table's schema).
+INPUT_SYMBOLS = {name: schema.symbol(name) for name in INPUTS}
 INPUT_LABELS = {
     "speed_m_s": "speed V",
     "rail_pad_damping_N_s_m": "fastener damping Cp",
@@ -70,11 +63,8 @@ INPUT_LABELS = {
     "subgrade_damping_N_s_m": "ground damping Cf",
     "irregularity_code": "irregularity Irr",
 }
-INPUT_UNITS = {
-    "speed_m_s": "m/s", "rail_pad_damping_N_s_m": "N s/m", "rail_pad_stiffness_N_m": "N/m",
-    "vehicle_mass_kg": "kg", "secondary_stiffness_N_m": "N/m", "subgrade_stiffness_N_m": "N/m",
-    "subgrade_damping_N_s_m": "N s/m", "irregularity_code": "-",
-}
+#: The unit of each input (from the study table's schema, which reads the models' declarations).
+INPUT_UNITS = {name: schema.unit(name) for name in INPUTS}
 
 #: The default outputs of the analyses: the maxima that carry the dynamics.
 OUTPUTS: tuple[str, ...] = DYNAMIC_OUTPUTS

@@ -1,7 +1,8 @@
 """The study table's schema: its columns in order, their units, symbols and types.
 
-A leaf module: it imports only :mod:`railviz.result`, so cases, designs, the folder store and
-the sensitivity layer all read one declaration of the table.
+A leaf module: it imports only :mod:`railviz.result` and the models (an input that is a model
+parameter takes its unit and meaning from the parameter's declaration), so cases, designs, the
+folder store and the sensitivity layer all read one declaration of the table.
 
 One row of the table is one (case, sample). Column groups, in table order:
 
@@ -18,7 +19,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from railviz.parameters import SPEED, field_info
 from railviz.result import MAXIMA_KEYS
+from railviz.track import Track
+from railviz.vehicle import Vehicle
 
 __all__ = [
     "Column",
@@ -79,14 +83,23 @@ _FACTORS = (
     Column("irregularity", "-", "str", "", "spectrum or defect names, '+'-joined"),
     Column("speed_kmh", "km/h", "float", "V", "running speed"),
 )
+
+
+def _parameter(name: str, model, field: str, symbol: str) -> Column:
+    """An input column that is a model parameter: unit and meaning from its declaration."""
+    info = field_info(model, field)
+    return Column(name, info.unit, "float", symbol, info.description)
+
+
+# The symbols are the compact ones of the paper's sensitivity figures (Kp, not K_p).
 _INPUTS = (
-    Column("speed_m_s", "m/s", "float", "V", "running speed"),
-    Column("rail_pad_damping_N_s_m", "N s/m", "float", "Cp", "rail pad (fastener) damping"),
-    Column("rail_pad_stiffness_N_m", "N/m", "float", "Kp", "rail pad (fastener) stiffness"),
+    Column("speed_m_s", SPEED.unit, "float", "V", SPEED.description),
+    _parameter("rail_pad_damping_N_s_m", Track, "rail_pad_damping", "Cp"),
+    _parameter("rail_pad_stiffness_N_m", Track, "rail_pad_stiffness", "Kp"),
     Column("vehicle_mass_kg", "kg", "float", "Mv", "whole-vehicle mass Mc + 2 Mt + 4 Mw"),
-    Column("secondary_stiffness_N_m", "N/m", "float", "Ks2", "secondary suspension stiffness"),
-    Column("subgrade_stiffness_N_m", "N/m", "float", "Kf", "subgrade (ground) stiffness"),
-    Column("subgrade_damping_N_s_m", "N s/m", "float", "Cf", "subgrade (ground) damping"),
+    _parameter("secondary_stiffness_N_m", Vehicle, "secondary_stiffness", "Ks2"),
+    _parameter("subgrade_stiffness_N_m", Track, "subgrade_stiffness", "Kf"),
+    _parameter("subgrade_damping_N_s_m", Track, "subgrade_damping", "Cf"),
     Column("irregularity_code", "-", "int", "Irr",
            "1 SNCF, 2 FRA, 3/4 German low/high, 5 other, 0 no random irregularity"),
 )
