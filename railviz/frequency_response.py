@@ -129,7 +129,7 @@ class Receptance:
         ``receptance_magnitude_m_N``, ``receptance_phase_rad``, ``force_position_m``,
         ``response_position_m``, ``rail_model``.
         """
-        import pandas as pd
+        import pandas as pd  # only for a table: `import railviz` does not load pandas
 
         n = len(self.frequency)
         return pd.DataFrame({
@@ -178,7 +178,7 @@ class DecayRate:
     def to_dataframe(self):
         """Tidy table: ``band_centre_Hz``, ``decay_rate_dB_m``, ``lower_limit_dB_m``,
         ``rail_model``."""
-        import pandas as pd
+        import pandas as pd  # only for a table: `import railviz` does not load pandas
 
         n = len(self.band_centre)
         return pd.DataFrame({

@@ -138,6 +138,12 @@ class PointResponse:
         return self.sleeper_displacement - self.sleeper_displacement_self_weight
 
 
+def _of_first_point(name: str) -> property:
+    """A :class:`Result` attribute read from its first observation point."""
+    return property(lambda self: getattr(self.points[0], name),
+                    doc=f"``points[0].{name}``: see :class:`PointResponse`.")
+
+
 @dataclass(frozen=True)
 class Result:
     """Time histories of one run (paper, section 2.4: responses at mid-track).
@@ -168,24 +174,6 @@ class Result:
         Their accelerations, unfiltered [m/s^2, rad/s^2].
     irregularity : ndarray, shape (n, n_wheels)
         Vertical deviation ``Z_0`` under each wheel [m] (positive = rail lower).
-    rail_displacement : ndarray, shape (n,)
-        Rail displacement at mid-length [m].
-    rail_acceleration, rail_acceleration_raw : ndarray, shape (n,)
-        Rail acceleration at mid-length, filtered and raw [m/s^2].
-    sleeper_displacement : ndarray, shape (n,)
-        Displacement of the central sleeper [m].
-    sleeper_acceleration, sleeper_acceleration_raw : ndarray, shape (n,)
-        Acceleration of the central sleeper, filtered and raw [m/s^2].
-    rail_sleeper_force : ndarray, shape (n,)
-        Rail–sleeper (pad) force at the central sleeper, ``F_rs`` [N] (compression positive).
-    rail_sleeper_force_quasi_static : ndarray, shape (n,)
-        Pad force of the same sleeper under the static wheel loads at the same positions
-        (a passage at crawling speed), self-weight included [N].
-    rail_displacement_self_weight, sleeper_displacement_self_weight : float
-        Rail displacement at mid-length and displacement of the central sleeper in the
-        self-weight state: the track without vehicle, settled under its own weight [m].
-    rail_sleeper_force_self_weight : float
-        Pad force of the central sleeper in the self-weight state [N].
     static_wheel_loads : ndarray, shape (n_wheels,)
         Static wheel loads on the modelled rail [N].
     n_dof : int
@@ -197,6 +185,21 @@ class Result:
     report : SolverReport
     description : dict
         Labels of the vehicle, track and irregularity used.
+    points : tuple of PointResponse
+        The track's response at each observation point (at least one: mid-track by default).
+    window : tuple of int or None
+        First and last row of the measuring window (see :meth:`maxima`).
+
+    Notes
+    -----
+    The track's histories of the first observation point (mid-length by default, the
+    paper's) are also attributes of the result itself, read from ``points[0]``:
+    ``rail_displacement`` [m], ``rail_acceleration`` and ``rail_acceleration_raw`` [m/s^2],
+    ``sleeper_displacement`` [m] (central sleeper), ``sleeper_acceleration`` and
+    ``sleeper_acceleration_raw`` [m/s^2], ``rail_sleeper_force`` ``F_rs`` [N],
+    ``rail_sleeper_force_quasi_static`` [N], and the self-weight values
+    ``rail_displacement_self_weight``, ``sleeper_displacement_self_weight`` [m] and
+    ``rail_sleeper_force_self_weight`` [N]; see :class:`PointResponse`.
     """
 
     time: np.ndarray
@@ -209,26 +212,30 @@ class Result:
     vehicle_displacement: np.ndarray
     vehicle_acceleration: np.ndarray
     irregularity: np.ndarray
-    rail_displacement: np.ndarray
-    rail_acceleration: np.ndarray
-    rail_acceleration_raw: np.ndarray
-    sleeper_displacement: np.ndarray
-    sleeper_acceleration: np.ndarray
-    sleeper_acceleration_raw: np.ndarray
-    rail_sleeper_force: np.ndarray
-    rail_sleeper_force_quasi_static: np.ndarray
-    rail_displacement_self_weight: float
-    sleeper_displacement_self_weight: float
-    rail_sleeper_force_self_weight: float
     static_wheel_loads: np.ndarray
     n_dof: int
     speed: float
     filter_cutoff: float | None
     report: SolverReport
+    points: tuple
     description: dict = field(default_factory=dict)
-    points: tuple = ()
     window: tuple | None = None
     end_distance: float = 0.0
+
+    # The first observation point's track histories, read from points[0] (see Notes).
+    rail_displacement = _of_first_point("rail_displacement")
+    rail_acceleration = _of_first_point("rail_acceleration")
+    rail_acceleration_raw = _of_first_point("rail_acceleration_raw")
+    sleeper_displacement = _of_first_point("sleeper_displacement")
+    sleeper_acceleration = _of_first_point("sleeper_acceleration")
+    sleeper_acceleration_raw = _of_first_point("sleeper_acceleration_raw")
+    rail_sleeper_force = _of_first_point("rail_sleeper_force")
+    rail_sleeper_force_quasi_static = _of_first_point("rail_sleeper_force_quasi_static")
+    rail_displacement_self_weight = _of_first_point("rail_displacement_self_weight")
+    sleeper_displacement_self_weight = _of_first_point("sleeper_displacement_self_weight")
+    rail_sleeper_force_self_weight = _of_first_point("rail_sleeper_force_self_weight")
+    rail_displacement_relative = _of_first_point("rail_displacement_relative")
+    sleeper_displacement_relative = _of_first_point("sleeper_displacement_relative")
 
     def __repr__(self) -> str:
         d = self.description
@@ -300,16 +307,6 @@ class Result:
         return self.wheel_displacement - self.irregularity
 
     @property
-    def rail_displacement_relative(self) -> np.ndarray:
-        """Rail displacement at mid-length relative to the unloaded track [m]."""
-        return self.rail_displacement - self.rail_displacement_self_weight
-
-    @property
-    def sleeper_displacement_relative(self) -> np.ndarray:
-        """Central sleeper's displacement relative to the unloaded track [m]."""
-        return self.sleeper_displacement - self.sleeper_displacement_self_weight
-
-    @property
     def contact_force_increment(self) -> np.ndarray:
         """Contact force over the static wheel load of each wheel, ``P_j - P_static,j`` [N]."""
         return self.contact_force - self.static_wheel_loads[None, :]
@@ -343,13 +340,9 @@ class Result:
             over the peak of the quasi-static passage [N].
         """
         r = self._rows(whole_run)
-        if position is None:
-            rd, ra, frs = self.rail_displacement, self.rail_acceleration, self.rail_sleeper_force
-            frs_qs, rd_sw = self.rail_sleeper_force_quasi_static, self.rail_displacement_self_weight
-        else:
-            p = self.at(position)
-            rd, ra, frs = p.rail_displacement, p.rail_acceleration, p.rail_sleeper_force
-            frs_qs, rd_sw = p.rail_sleeper_force_quasi_static, p.rail_displacement_self_weight
+        p = self.points[0] if position is None else self.at(position)
+        rd, ra, frs = p.rail_displacement, p.rail_acceleration, p.rail_sleeper_force
+        frs_qs, rd_sw = p.rail_sleeper_force_quasi_static, p.rail_displacement_self_weight
         return {
             "wheel_displacement_m": float(np.max(np.abs(self.wheel_displacement[r]))),
             "wheel_acceleration_m_s2": float(np.max(np.abs(self.wheel_acceleration[r]))),
@@ -397,7 +390,7 @@ class Result:
         ``sleeper_displacement_at_{x}m_m``, ``sleeper_acceleration_at_{x}m_m_s2``,
         ``rail_sleeper_force_at_{x}m_N``.
         """
-        import pandas as pd
+        import pandas as pd  # only for a table: `import railviz` does not load pandas
 
         cols = {"time_s": self.time}
         for name, arr, unit in (

@@ -22,14 +22,23 @@ from __future__ import annotations
 
 import math
 import time as _time
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from railviz import newmark, solver
-from railviz._validation import MAX_MODES, check_in_range, check_integer, check_positive
-from railviz.irregularity import RandomProfile, resolution_check
+from threadpoolctl import threadpool_limits
+
+from railviz._validation import (
+    MAX_MODES,
+    RailvizWarning,
+    check_in_range,
+    check_integer,
+    check_positive,
+)
+from railviz.irregularity import CombinedIrregularity, RandomProfile, resolution_check
 from railviz.parameters import SPEED
 from railviz.result import PointResponse, Result, SolverReport
 from railviz.solver import SimulationDivergedError
@@ -152,10 +161,6 @@ def _resolve_wheel_defects(irregularity, train):
     Returns the irregularity to use: the same object, or a copy whose flats without a radius
     take that of the wheel they sit on.
     """
-    import warnings
-
-    from railviz._validation import RailvizWarning
-
     parts = getattr(irregularity, "components", None) or (irregularity,)
     radii = [v.wheel_radius for v in train.vehicles for _ in range(4)]
     resolved, changed = [], False
@@ -185,8 +190,6 @@ def _resolve_wheel_defects(irregularity, train):
         return irregularity
     if len(resolved) == 1:
         return resolved[0]
-    from railviz.irregularity import CombinedIrregularity
-
     return CombinedIrregularity(components=tuple(resolved))
 
 
@@ -403,7 +406,7 @@ def _lowpass(signal: np.ndarray, cutoff, dt: float) -> np.ndarray:
     n = signal.shape[0]
     if cutoff is None or n < 4:
         return signal.copy()
-    from scipy.signal import butter, sosfiltfilt
+    from scipy.signal import butter, sosfiltfilt  # scipy.signal only when a run filters
 
     sos = butter(4, cutoff, btype="low", fs=1.0 / dt, output="sos")
     return sosfiltfilt(sos, signal, axis=0, padlen=min(3 * (2 * len(sos) + 1), n - 1))
@@ -653,8 +656,6 @@ def simulate(
     SimulationDivergedError
         If the integration produces non-finite values; the message names a likely cause.
     """
-    from threadpoolctl import threadpool_limits
-
     # Multi-threaded BLAS is far slower than one thread for these small products.
     with threadpool_limits(limits=1, user_api="blas"):
         run, points, integrator, options = _prepare(
@@ -664,7 +665,7 @@ def simulate(
             end_distance=end_distance)
         bar = None
         if progress:
-            from tqdm.auto import tqdm
+            from tqdm.auto import tqdm  # only with a progress bar (tqdm.auto probes for Jupyter)
 
             bar = tqdm(total=run.n_steps, unit="step",
                        desc=f"{run.problem.train.name} @ {m_s_to_kmh(run.speed):.0f} km/h")
@@ -758,7 +759,6 @@ def _result(run, points, integrator, rec, options) -> Result:
     )
     irregularity = options["irregularity"]
     describe = getattr(irregularity, "describe", None)
-    first = pts[0]
     return Result(
         time=dt * np.arange(n_out),
         contact_force=rec.contact_force,
@@ -770,17 +770,6 @@ def _result(run, points, integrator, rec, options) -> Result:
         vehicle_displacement=rec.vehicle_displacement,
         vehicle_acceleration=rec.vehicle_acceleration,
         irregularity=run.z0,
-        rail_displacement=first.rail_displacement,
-        rail_acceleration=first.rail_acceleration,
-        rail_acceleration_raw=first.rail_acceleration_raw,
-        sleeper_displacement=first.sleeper_displacement,
-        sleeper_acceleration=first.sleeper_acceleration,
-        sleeper_acceleration_raw=first.sleeper_acceleration_raw,
-        rail_sleeper_force=first.rail_sleeper_force,
-        rail_sleeper_force_quasi_static=first.rail_sleeper_force_quasi_static,
-        rail_displacement_self_weight=first.rail_displacement_self_weight,
-        sleeper_displacement_self_weight=first.sleeper_displacement_self_weight,
-        rail_sleeper_force_self_weight=first.rail_sleeper_force_self_weight,
         static_wheel_loads=pr.loads,
         n_dof=pr.n_dof,
         speed=run.speed,
