@@ -25,9 +25,15 @@ import warnings
 from pathlib import Path
 
 from railviz import _argtypes as argtypes
+from railviz.studies import load_results
 
+from . import report
 from ._trainer import MAX_ITERATIONS, MAX_NETWORKS
-from ._vocabulary import ABSOLUTE_OUTPUTS, DYNAMIC_OUTPUTS, OUTPUT_SETS
+from ._vocabulary import ABSOLUTE_OUTPUTS, DYNAMIC_OUTPUTS, OUTPUT_SETS, resolve_outputs
+from .ann import ann_sensitivity
+from .figures import write_figures
+from .simulator import simulator_sobol
+from .sobol import check_sobol_sizes, factorial_sobol
 
 __all__ = ["register", "run", "MAX_BOOTSTRAP"]
 
@@ -97,17 +103,11 @@ def _error(msg: str) -> int:
 
 
 def _load_table(study_dir: Path):
-    import pandas as pd
-
     if not study_dir.is_dir():
         raise ValueError(f"study folder {str(study_dir)!r} does not exist")
     csv = study_dir / "results.csv"
     if not csv.is_file():
         raise ValueError(f"{str(study_dir)!r} has no results.csv; run the study first (railviz study ...)")
-    try:
-        from railviz.studies import load_results
-    except ImportError:  # pragma: no cover - studies not installed
-        return pd.read_csv(csv)
     return load_results(study_dir)
 
 
@@ -136,8 +136,6 @@ def _check_bounds(args) -> None:
     if args.no_ann and args.no_factorial and not args.simulator_sobol:
         raise ValueError("nothing to do: --no-ann and --no-factorial without --simulator-sobol")
     if args.simulator_sobol:
-        from .sobol import check_sobol_sizes
-
         try:
             check_sobol_sizes(args.simulator_sobol)
         except ValueError as exc:
@@ -145,8 +143,6 @@ def _check_bounds(args) -> None:
 
 
 def _ann(args, table, outputs, progress, notes: list):
-    from .ann import ann_sensitivity
-
     # constant inputs etc. are reported as plain lines, not as Python warnings
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -170,12 +166,6 @@ def _write_ann_tables(out: Path, ann) -> None:
 
 
 def _run(args) -> int:
-    from . import report
-    from ._vocabulary import resolve_outputs
-    from .figures import write_figures
-    from .simulator import simulator_sobol
-    from .sobol import factorial_sobol
-
     _check_bounds(args)
     study_dir = Path(args.study_dir)
     out = Path(args.out)

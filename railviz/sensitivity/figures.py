@@ -38,7 +38,7 @@ def save_chart(obj, path, title: str | None = None) -> Path:
     -------
     Path
     """
-    import holoviews as hv
+    import holoviews as hv  # only when charting: `import railviz` never loads HoloViews
 
     path = Path(path)
     fmt = path.suffix.lstrip(".").lower()

@@ -36,7 +36,7 @@ _SHORT_FACTORS = {"vehicle": "vehicle", "fastener": "fastener", "ground": "groun
 
 def _hv():
     """HoloViews with the bokeh and matplotlib backends registered (no notebook output)."""
-    import holoviews as hv
+    import holoviews as hv  # only when charting: `import railviz` never loads HoloViews
 
     for backend in ("bokeh", "matplotlib"):
         if backend not in hv.Store.renderers:

@@ -173,7 +173,7 @@ def ranking_agreement(comparison: pd.DataFrame, *, threshold: int = 2) -> pd.Dat
         constant), ``top_ann, top_sobol, top_agree``, ``disagreements`` (items whose ranks differ
         by ``threshold`` or more, as ``"Kp: ANN 1 / Sobol 4"``).
     """
-    from scipy.stats import spearmanr
+    from scipy.stats import spearmanr  # scipy.stats takes a second: not at every CLI start
 
     rows = []
     for out, g in comparison.groupby("output", sort=False):

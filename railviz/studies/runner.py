@@ -34,6 +34,7 @@ where it stopped.
 from __future__ import annotations
 
 import abc
+import logging
 import inspect
 import math
 import os
@@ -205,7 +206,7 @@ class _Joblib(_Backend):
         self._gen = None
 
     def run(self, tasks, evaluate):
-        from joblib import Parallel, delayed
+        from joblib import Parallel, delayed  # each backend loads only when it is used
 
         parallel = Parallel(n_jobs=self.n_jobs, backend="loky",
                             return_as="generator_unordered", batch_size="auto")
@@ -245,7 +246,7 @@ def dask_security(security):
         a YAML or JSON file holding the ``Security`` keyword arguments (``tls_ca_file``,
         ``tls_client_cert``, ``tls_client_key``, ``require_encryption``); a mapping of them.
     """
-    from distributed.security import Security
+    from distributed.security import Security  # Dask loads only for a Dask run (seconds)
 
     if security is None or isinstance(security, Security):
         return security if security is not None else Security()
@@ -312,9 +313,7 @@ class _Dask(_Backend):
             self._connect()
 
     def _connect(self):
-        import logging
-
-        from dask.distributed import Client, LocalCluster
+        from dask.distributed import Client, LocalCluster  # only for a Dask run (seconds)
 
         if self.scheduler:
             try:
@@ -441,7 +440,7 @@ class _Progress:
         self.done, self.failed, self.total = reused_ok, reused_failed, total
         self.bar = None
         if enabled:
-            from tqdm.auto import tqdm
+            from tqdm.auto import tqdm  # only with a progress bar (tqdm.auto probes for Jupyter)
 
             self.bar = tqdm(total=total, initial=reused_ok + reused_failed, desc=desc,
                             unit="case", file=sys.stderr, dynamic_ncols=True, smoothing=0.1)
