@@ -32,88 +32,23 @@ options), :mod:`~railviz.irregularity.base` (contract, sum, plain data). See
 ``docs/irregularity.md`` for the formulas, constants and their sources.
 """
 
-from .base import CombinedIrregularity, Irregularity, from_dict, irregularity_kinds
-from .defects import DIP_MAX_SLOPE, Corrugation, DippedJoint, WheelFlat
-from .measured import MeasuredProfile
-from .parsing import parse_corrugation, parse_dip, parse_roughness, parse_wheel_flat
-from .random_profile import RandomProfile
-from .resolution import excitation_frequency, resolution_check
-from .roughness import (
-    ISO3095_LIMIT_DB,
-    ISO3095_WAVELENGTHS_CM,
-    RoughnessProfile,
-    RoughnessSpectrum,
-    combined_roughness,
-    roughness_spectrum,
-    roughness_spectrum_names,
-)
-from .spectra import (
-    CM2_TO_M2,
-    FRA_AV_CM2,
-    FRA_BAND,
-    FRA_K,
-    FRA_OMEGA_C,
-    GERMAN_AV,
-    GERMAN_BAND,
-    GERMAN_OMEGA_C,
-    GERMAN_OMEGA_R,
-    SNCF_A,
-    SNCF_BAND,
-    SNCF_N0,
-    SpectrumInfo,
-    default_band,
-    find_spectrum,
-    profile_std,
-    psd,
-    spectra,
-    spectrum_families,
-    spectrum_info,
-    spectrum_names,
-)
+# Each module's __all__ is its public part; the package offers the union of them.
+from .base import *  # noqa: F403
+from .base import __all__ as _base
+from .defects import *  # noqa: F403
+from .defects import __all__ as _defects
+from .measured import *  # noqa: F403
+from .measured import __all__ as _measured
+from .parsing import *  # noqa: F403
+from .parsing import __all__ as _parsing
+from .random_profile import *  # noqa: F403
+from .random_profile import __all__ as _random_profile
+from .resolution import *  # noqa: F403
+from .resolution import __all__ as _resolution
+from .roughness import *  # noqa: F403
+from .roughness import __all__ as _roughness
+from .spectra import *  # noqa: F403
+from .spectra import __all__ as _spectra
 
-__all__ = [
-    "CM2_TO_M2",
-    "FRA_K",
-    "FRA_OMEGA_C",
-    "FRA_AV_CM2",
-    "FRA_BAND",
-    "GERMAN_OMEGA_C",
-    "GERMAN_OMEGA_R",
-    "GERMAN_AV",
-    "GERMAN_BAND",
-    "SNCF_A",
-    "SNCF_N0",
-    "SNCF_BAND",
-    "DIP_MAX_SLOPE",
-    "ISO3095_WAVELENGTHS_CM",
-    "ISO3095_LIMIT_DB",
-    "SpectrumInfo",
-    "spectra",
-    "spectrum_names",
-    "spectrum_info",
-    "spectrum_families",
-    "find_spectrum",
-    "psd",
-    "default_band",
-    "profile_std",
-    "RoughnessSpectrum",
-    "roughness_spectrum",
-    "roughness_spectrum_names",
-    "combined_roughness",
-    "Irregularity",
-    "RandomProfile",
-    "RoughnessProfile",
-    "MeasuredProfile",
-    "DippedJoint",
-    "WheelFlat",
-    "Corrugation",
-    "CombinedIrregularity",
-    "from_dict",
-    "irregularity_kinds",
-    "excitation_frequency",
-    "resolution_check",
-    "parse_dip",
-    "parse_wheel_flat",
-    "parse_corrugation",
-    "parse_roughness",
-]
+__all__ = [*_spectra, *_roughness, *_base, *_random_profile, *_measured, *_defects,
+           *_resolution, *_parsing]

@@ -20,12 +20,37 @@ import numpy as np
 
 from railviz._validation import check_array_finite, check_integer
 
-__all__ = ["Irregularity", "CombinedIrregularity", "from_dict", "irregularity_kinds"]
+__all__ = ["Irregularity", "CombinedIrregularity", "from_dict", "irregularity_kinds",
+           "with_seeds"]
 
 TWO_PI = 2.0 * math.pi
 
 #: kind name -> class, filled by :meth:`Irregularity.__init_subclass__`.
 _KINDS: dict[str, type] = {}
+
+
+def with_seeds(parts, seed: int) -> tuple:
+    """The irregularities ``parts`` with the i-th random one reseeded to ``seed + i``.
+
+    Parameters
+    ----------
+    parts : sequence of Irregularity
+        Components; those that are not random are kept as they are.
+    seed : int
+        Seed of the first random component [-]; later ones take the next seeds (modulo
+        ``2**63``), so the components of one sample stay independent.
+
+    Returns
+    -------
+    tuple of Irregularity
+    """
+    out, i = [], 0
+    for part in parts:
+        if part.is_random:
+            part = part.with_seed((seed + i) % 2**63)
+            i += 1
+        out.append(part)
+    return tuple(out)
 
 
 def evaluation_points(position, travelled, wheel_index):
@@ -303,14 +328,7 @@ class CombinedIrregularity(Irregularity):
 
     def with_seed(self, seed: int) -> "CombinedIrregularity":
         """A copy whose random components use ``seed``, ``seed + 1``, ... in order."""
-        parts, i = [], 0
-        for c in self.components:
-            if c.is_random:
-                parts.append(c.with_seed((seed + i) % 2**63))
-                i += 1
-            else:
-                parts.append(c)
-        return CombinedIrregularity(tuple(parts))
+        return CombinedIrregularity(with_seeds(self.components, seed))
 
     def to_dict(self) -> dict:
         """``{"kind": "combined", "components": [component.to_dict(), ...]}``."""

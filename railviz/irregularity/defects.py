@@ -26,6 +26,18 @@ __all__ = ["DIP_MAX_SLOPE", "DippedJoint", "WheelFlat", "Corrugation"]
 DIP_MAX_SLOPE = 0.2
 
 
+def _check_slope(depth: float, wavelength: float, name: str, what: str) -> None:
+    """Refuse a cosine shape steeper than :data:`DIP_MAX_SLOPE`: ``pi depth / wavelength``.
+
+    ``name`` is the parameter that plays the wavelength, ``what`` the defect in words.
+    """
+    if math.pi * depth / wavelength > DIP_MAX_SLOPE:
+        raise ValueError(
+            f"depth must be <= {DIP_MAX_SLOPE * wavelength / math.pi:.4g} [m] for {what} "
+            f"(largest slope pi*depth/{name} <= {DIP_MAX_SLOPE}), got {depth!r}"
+        )
+
+
 @dataclass(frozen=True)
 class DippedJoint(Irregularity):
     r"""Isolated cosine dip of the rail (dipped joint, weld or local settlement).
@@ -70,13 +82,7 @@ class DippedJoint(Irregularity):
         depth = check_positive("depth", self.depth, "m")
         length = check_positive("length", self.length, "m")
         position = check_finite("position", self.position, "m")
-        slope = math.pi * depth / length
-        if slope > DIP_MAX_SLOPE:
-            raise ValueError(
-                f"depth must be <= {DIP_MAX_SLOPE / math.pi:.4g} * length = "
-                f"{DIP_MAX_SLOPE * length / math.pi:.4g} [m] for a dip {length!r} m long "
-                f"(largest slope pi*depth/length <= {DIP_MAX_SLOPE}), got {self.depth!r}"
-            )
+        _check_slope(depth, length, "length", f"a dip {length!r} m long")
         object.__setattr__(self, "depth", depth)
         object.__setattr__(self, "length", length)
         object.__setattr__(self, "position", position)
@@ -308,13 +314,8 @@ class Corrugation(Irregularity):
     def __post_init__(self):
         wavelength = check_positive("wavelength", self.wavelength, "m")
         depth = check_positive("depth", self.depth, "m")
-        slope = math.pi * depth / wavelength
-        if slope > DIP_MAX_SLOPE:
-            raise ValueError(
-                f"depth must be <= {DIP_MAX_SLOPE * wavelength / math.pi:.4g} [m] for "
-                f"corrugation of wavelength {wavelength!r} m (largest slope "
-                f"pi*depth/wavelength <= {DIP_MAX_SLOPE}), got {self.depth!r}"
-            )
+        _check_slope(depth, wavelength, "wavelength",
+                     f"corrugation of wavelength {wavelength!r} m")
         length, position = self.length, self.position
         if length is not None:
             length = check_positive("length", length, "m")

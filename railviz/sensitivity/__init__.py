@@ -20,26 +20,9 @@ The outputs analysed by default are the dynamic ones (:data:`DYNAMIC_OUTPUTS`); 
 absolute maxima are :data:`ABSOLUTE_OUTPUTS`. See ``docs/sensitivity.md``.
 """
 
-from ._vocabulary import (
-    ABSOLUTE_OUTPUTS,
-    CONFOUNDED_PAIRS,
-    DYNAMIC_OUTPUTS,
-    FACTOR_LABELS,
-    FACTORS,
-    GROUPS,
-    INPUT_LABELS,
-    INPUT_SYMBOLS,
-    INPUT_UNITS,
-    INPUTS,
-    INPUTS_OF_FACTOR,
-    OUTPUT_LABELS,
-    OUTPUT_SETS,
-    OUTPUT_SYMBOLS,
-    OUTPUTS,
-    paper_input_ranges,
-    prepare_table,
-    resolve_outputs,
-)
+# The shared vocabulary is public as a whole (its __all__).
+from ._vocabulary import *  # noqa: F403
+from ._vocabulary import __all__ as _vocabulary
 from .ann import (
     DEFAULT_METHOD,
     MAX_ITERATIONS,
@@ -93,28 +76,14 @@ from .sobol import (
 )
 
 __all__ = [
-    "ABSOLUTE_OUTPUTS",
+    *_vocabulary,
     "CALIBRATION_CASES",
-    "CONFOUNDED_PAIRS",
     "DEFAULT_METHOD",
-    "DYNAMIC_OUTPUTS",
-    "FACTORS",
-    "FACTOR_LABELS",
     "GARSON_FORMS",
-    "GROUPS",
-    "INPUT_LABELS",
-    "INPUT_SYMBOLS",
-    "INPUT_UNITS",
-    "INPUTS",
-    "INPUTS_OF_FACTOR",
     "MAX_ITERATIONS",
     "MAX_NETWORKS",
     "METHODS",
     "MLP",
-    "OUTPUT_LABELS",
-    "OUTPUT_SETS",
-    "OUTPUT_SYMBOLS",
-    "OUTPUTS",
     "PAPER_ADMISSIBILITY",
     "PAPER_HIERARCHY",
     "PRECOMPUTED_PATH",
@@ -151,13 +120,10 @@ __all__ = [
     "olden_share",
     "paper_comparison",
     "paper_input_bounds",
-    "paper_input_ranges",
-    "prepare_table",
     "rank_inputs",
     "ranking_agreement",
     "recurrence",
     "required_group_size",
-    "resolve_outputs",
     "sobol_on_simulator",
     "to_tidy",
     "train_mlps",

@@ -20,19 +20,8 @@ from railviz.studies.case import (
     Case,
     irregularity_from_dict,
 )
-from railviz.studies.design import (
-    PAPER_FRA_CLASS,
-    PAPER_SPEEDS_KMH,
-    Study,
-    StudyDefinitionError,
-    Task,
-    case_from_inputs,
-    design,
-    design_names,
-    factorial,
-    paper_factorial,
-    sample_seeds,
-)
+from railviz.studies.design import *  # noqa: F403
+from railviz.studies.design import __all__ as _design
 from railviz.studies.folder import (
     FolderBusyError,
     StudyStatus,
@@ -52,19 +41,11 @@ from railviz.studies.studyfile import load_study, study_from_toml
 from railviz.studies.validate import check_case
 
 __all__ = [
+    *_design,
     "Case",
     "irregularity_from_dict",
-    "Study",
-    "Task",
-    "StudyDefinitionError",
-    "factorial",
-    "paper_factorial",
-    "case_from_inputs",
-    "design",
-    "design_names",
     "load_study",
     "study_from_toml",
-    "sample_seeds",
     "run_study",
     "run_cases",
     "run_task",
@@ -83,6 +64,4 @@ __all__ = [
     "FACTOR_COLUMNS",
     "IDENTITY_COLUMNS",
     "NO_SEED",
-    "PAPER_SPEEDS_KMH",
-    "PAPER_FRA_CLASS",
 ]

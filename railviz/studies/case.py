@@ -25,6 +25,7 @@ from typing import Any, Mapping
 from railviz import irregularity as rv_irregularity
 from railviz import presets
 from railviz._validation import MAX_MODES, MAX_VEHICLES, check_integer, check_positive
+from railviz.irregularity import with_seeds
 from railviz.studies.schema import (  # the column names are re-exported from here too
     COLUMNS,
     EXTRA_OUTPUT_COLUMNS,
@@ -363,14 +364,7 @@ class Case:
 
     def with_seed(self, seed: int) -> "Case":
         """A copy whose random parts use ``seed`` (the i-th random part gets ``seed + i``)."""
-        parts, i = [], 0
-        for part in self.irregularity:
-            if part.is_random:
-                parts.append(part.with_seed((seed + i) % 2**63))
-                i += 1
-            else:
-                parts.append(part)
-        return dataclasses.replace(self, irregularity=tuple(parts))
+        return dataclasses.replace(self, irregularity=with_seeds(self.irregularity, seed))
 
     # -- identity ---------------------------------------------------------------------------
     def definition(self, *, resolve: bool = True) -> dict:
