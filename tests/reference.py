@@ -36,39 +36,41 @@ class CosineDip:
         return np.where(inside, 0.5 * self.depth * (1 - np.cos(2 * np.pi * x / self.length)), 0.0)
 
 
-def dense_newmark(system, track, hertz, x0, speed, z0, dt, n_steps, u0, v0, a0, p0,
-                  beta=0.25, gamma=0.5):
-    """Newmark with contact on the dense matrices of eq. 22, solving the full system each step.
+def coupling_matrix(n_dof, wheel_dofs, n_vehicle_dofs, shapes):
+    """Wheel-rail coupling ``B`` (n_dof, n_wheels): -1 at each wheel DOF, the rail mode shapes
+    under that wheel on the modal DOFs, so that the compression is ``-B^T u``."""
+    b = np.zeros((n_dof, len(wheel_dofs)))
+    for j, dof in enumerate(wheel_dofs):
+        b[dof, j] = -1.0
+        b[n_vehicle_dofs:n_vehicle_dofs + shapes.shape[1], j] = shapes[j]
+    return b
 
+
+def newmark_with_contact(m, c, k, f, coupling, hertz, z0, dt, n_steps, u0, v0, a0, p0,
+                         beta=0.25, gamma=0.5):
+    """Newmark with Hertz contact on dense matrices, solving the full system every step.
+
+    ``coupling(t)`` gives the coupling matrix at time ``t`` (:func:`coupling_matrix`); the
+    contact forces of each step come from a Newton iteration on the wheels' compressions.
     Returns the contact forces, shape (n_steps + 1, n_wheels), and the displacements of all
     DOFs, shape (n_steps + 1, n_dof).
     """
-    m, c, k, f = system.mass, system.damping, system.stiffness, system.gravity_load
     s_inv = np.linalg.inv(m + gamma * dt * c + beta * dt**2 * k)
-    nv, nk = system.n_vehicle_dofs, track.n_modes
-    wd = system.wheel_dofs
-    nw = len(wd)
     u, v, a, p = u0.copy(), v0.copy(), a0.copy(), p0.copy()
+    nw = len(p)
     forces = [p.copy()]
     states = [u.copy()]
     for step in range(n_steps):
-        t = (step + 1) * dt
         ut = u + dt * v + (0.5 - beta) * dt**2 * a
         vt = v + (1 - gamma) * dt * a
-        yw = assembly.mode_shapes(track, x0 + speed * t, nk)  # (nw, K)
-        b = np.zeros((len(f), nw))
-        for j in range(nw):
-            b[wd[j], j] = -1.0
-            b[nv:nv + nk, j] = yw[j]
+        b = coupling((step + 1) * dt)
         a_free = s_inv @ (f - c @ vt - k @ ut)
         h = s_inv @ b
         # compression_j = (u_w - y_j . u_q) at the end of the step, minus Z0
-        sel = -b.T  # row j: +1 at the wheel, -y_j on the modes
-        free = sel @ (ut + beta * dt**2 * a_free) - z0[step + 1]
-        flex = -sel @ h * beta * dt**2  # compression decreases with P
+        free = -b.T @ (ut + beta * dt**2 * a_free) - z0[step + 1]
+        flex = b.T @ h * beta * dt**2  # compression decreases with P
         for _ in range(100):
-            d = free - flex @ p
-            dpos = np.maximum(d, 0.0)
+            dpos = np.maximum(free - flex @ p, 0.0)
             r = p - hertz * dpos**1.5
             jac = np.eye(nw) + (1.5 * hertz * np.sqrt(dpos))[:, None] * flex
             dp = np.linalg.solve(jac, r)
@@ -82,6 +84,23 @@ def dense_newmark(system, track, hertz, x0, speed, z0, dt, n_steps, u0, v0, a0, 
         forces.append(p.copy())
         states.append(u.copy())
     return np.array(forces), np.array(states)
+
+
+def dense_newmark(system, track, hertz, x0, speed, z0, dt, n_steps, u0, v0, a0, p0,
+                  beta=0.25, gamma=0.5):
+    """Newmark with contact on the dense matrices of eq. 22 (:func:`newmark_with_contact`).
+
+    Returns the contact forces, shape (n_steps + 1, n_wheels), and the displacements of all
+    DOFs, shape (n_steps + 1, n_dof).
+    """
+    m, c, k, f = system.mass, system.damping, system.stiffness, system.gravity_load
+
+    def coupling(t):
+        shapes = assembly.mode_shapes(track, x0 + speed * t, track.n_modes)  # (nw, K)
+        return coupling_matrix(len(f), system.wheel_dofs, system.n_vehicle_dofs, shapes)
+
+    return newmark_with_contact(m, c, k, f, coupling, hertz, z0, dt, n_steps, u0, v0, a0, p0,
+                                beta, gamma)
 
 
 def winkler_deflection(x, loads, positions, stiffness_per_length, bending_stiffness):

@@ -3,7 +3,9 @@ import pytest
 
 import railviz
 from railviz import newmark, presets
-from railviz.irregularity import WheelFlat
+from railviz._validation import RailvizWarning
+from railviz.irregularity import MeasuredProfile, WheelFlat
+from railviz.simulation import check_run
 
 
 @pytest.mark.parametrize(
@@ -31,9 +33,6 @@ def test_simulate_rejects_bad_arguments(aln688, alcamo, kwargs, pattern):
 
 
 def test_check_run_refuses_what_simulate_refuses_without_running(aln688, alcamo):
-    from railviz.irregularity import MeasuredProfile
-    from railviz.simulation import check_run
-
     plan = check_run(aln688, alcamo, 25.0)
     assert plan.n_steps == int((alcamo.length - 2 * alcamo.sleeper_spacing
                                 - aln688.wheel_span) / (25.0 * 1e-4) + 1e-9)
@@ -100,7 +99,6 @@ def test_wheel_flat_on_missing_wheel_or_wrong_radius(aln688, alcamo):
     with pytest.raises(ValueError, match=r"wheel of the wheel flat must be in \[0, 3\]"):
         railviz.simulate(aln688, alcamo, 25.0, WheelFlat(depth=2e-4, length=0.06, wheel=4,
                                                          wheel_radius=aln688.wheel_radius))
-    from railviz._validation import RailvizWarning
 
     with pytest.warns(RailvizWarning, match="differs from wheel 0's rolling radius"):
         railviz.simulate(aln688, alcamo.replace(length=30.0, mode_count=None), 25.0,

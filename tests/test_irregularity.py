@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -481,8 +482,6 @@ def test_objects_are_frozen():
 
 
 def test_replace_and_pickle_round_trip():
-    import pickle
-
     measured = MeasuredProfile([0.0, 1.0, 2.0], [0.0, 0.001, 0.0])
     padded = dataclasses.replace(measured, outside="zero")
     assert padded.outside == "zero" and np.array_equal(padded.values, measured.values)

@@ -12,6 +12,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 import railviz.irregularity as irr
+from railviz import cli
 from railviz.irregularity import (
     CombinedIrregularity,
     Corrugation,
@@ -95,7 +96,6 @@ def test_one_default_band_everywhere(name):
     assert case.irregularity == (profile,)
     assert from_dict({"spectrum": name}) == profile
     # the command line builds the same profile
-    from railviz import cli
 
     args = argparse.Namespace(irregularity=name, seed=1, profile=None, dip=None,
                               wheel_flat=None, roughness=None, corrugation=None)

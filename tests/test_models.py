@@ -5,6 +5,7 @@ import pytest
 
 import railviz
 from railviz import Train, Track, Vehicle, hertz_constant, presets
+from reference import winkler_deflection
 
 
 def test_presets_listed_and_named_after_tables():
@@ -138,8 +139,6 @@ def test_derived_values_of_the_validation_case():
 
 
 def test_characteristic_length_is_that_of_hetenyis_beam():
-    from reference import winkler_deflection
-
     track = presets.track("uic60-rigid-sand")
     derived = presets.derived(track)
     length = derived["characteristic_length"][0]

@@ -1,18 +1,22 @@
 """Track receptance and decay rate against a dense solve, closed forms and the time domain."""
 
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import railviz
 from railviz import assembly, newmark, presets
+from railviz.cli import main
 from railviz.frequency_response import (
     band_frequencies,
     decay_rate_summation,
     third_octave_bands,
 )
-
 from reference import winkler_deflection
 from track_reference import dense_receptance, dense_track_matrices, winkler_receptance
 
@@ -299,10 +303,6 @@ def test_decay_rate_of_soft_and_stiff_pads(alcamo):
 # --- command line --------------------------------------------------------------------------------
 
 def test_cli_receptance_and_decay_rate_write_tidy_csv(tmp_path, capsys):
-    import pandas as pd
-
-    from railviz.cli import main
-
     out = tmp_path / "receptance.csv"
     code = main(["receptance", "--track", "uic60-elastic-sand", "--rail-model", "timoshenko",
                  "--position", "sleeper", "--fmin", "50", "--fmax", "2000", "--points", "40",
@@ -326,8 +326,6 @@ def test_cli_receptance_and_decay_rate_write_tidy_csv(tmp_path, capsys):
 
 
 def _umask():
-    import os
-
     mask = os.umask(0)
     os.umask(mask)
     return mask
@@ -345,9 +343,6 @@ def _umask():
     (["decay-rate", "--track", "tgv"], "track must be one of"),
 ])
 def test_cli_bad_input_one_line_status_2_no_file(tmp_path, argv, fragment):
-    import subprocess
-    import sys
-
     out = tmp_path / "r.csv"
     proc = subprocess.run([sys.executable, "-m", "railviz.cli", *argv, "--out", str(out)],
                           capture_output=True, text=True)

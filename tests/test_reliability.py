@@ -6,6 +6,8 @@ study process promptly, mark it interrupted and leave no worker process behind; 
 killed with SIGKILL resumes to a bit-identical table.
 """
 
+import copy
+import io
 import json
 import math
 import os
@@ -21,7 +23,9 @@ import numpy as np
 import pandas as pd
 import psutil  # a dependency of dask.distributed
 import pytest
+import tomli_w
 
+from railviz import presets
 from railviz.irregularity import RandomProfile
 from railviz.studies import (
     OUTPUT_COLUMNS,
@@ -29,14 +33,20 @@ from railviz.studies import (
     FolderBusyError,
     Study,
     StudyDefinitionError,
+    check_case,
     load_results,
+    paper_factorial,
     run_study,
+    runner,
+    study_from_toml,
     study_status,
 )
 from railviz.studies._cli import main as cli_main
 from railviz.studies.folder import FolderLock
+from railviz.studies.runner import _announce, _unique
 from railviz.studies.store import CaseStore, check_key
 from railviz.studies.validate import without_file_content
+from railviz.vehicle import Train
 
 ROOT = Path(__file__).resolve().parents[1]
 cloudpickle.register_pickle_by_value(sys.modules[__name__])
@@ -70,7 +80,7 @@ REFUSED_STUDIES = {
     "5 m track": ('[[case]]\nvehicle = "ETR500"\ntrack = { preset = "uic60-rigid-sand", '
                   "length = 5.0 }\nspeed_kmh = 100\n", "track length must be > 15.2 m"),
     "1e9 m track": ('[[case]]\nvehicle = "ETR500"\ntrack = { preset = "uic60-rigid-sand", '
-                    "length = 1e9 }\nspeed_kmh = 100\n", "length must be <= 1500 m"),
+                    "length = 1e9 }\nspeed_kmh = 100\n", r"length must be in \(0, 1500\] \[m\]"),
     "flat on wheel 99": (CASE + "speed_kmh = 100\nirregularity = { kind = \"wheel_flat\", "
                          "depth = 0.0002, length = 0.05, wheel = 99 }\n",
                          r"wheel of the wheel flat must be in \[0, 3\]"),
@@ -172,8 +182,6 @@ def test_record_keys_are_checked_before_they_become_file_names(tmp_path):
 def test_worker_cannot_write_an_unasked_record(tmp_path):
     def rogue(case):
         raise AssertionError("never called")
-
-    from railviz.studies import runner
 
     study = fake_study(2)
     real = runner.run_task
@@ -308,12 +316,9 @@ def test_status_writes_nothing(tmp_path):
 
 
 def test_limits_refuse_before_allocating():
-    from railviz import presets
-    from railviz.vehicle import Train
-
     with pytest.raises(StudyDefinitionError, match=r"at most 100000 tasks"):
         fake_study(3, n_samples=50_000)
-    with pytest.raises(ValueError, match=r"length must be <= 1500 m"):
+    with pytest.raises(ValueError, match=r"length must be in \(0, 1500\] \[m\]"):
         presets.track("uic60-rigid-sand").replace(length=1e9)
     with pytest.raises(ValueError, match=r"n_vehicles must be an integer in \[1, 50\]"):
         Train.of(presets.vehicle("ETR500"), 51)
@@ -380,8 +385,6 @@ def _descendants(pid):
 
 
 def _gone(procs, timeout=10.0):
-    import psutil
-
     _, alive = psutil.wait_procs(procs, timeout=timeout)
     return alive
 
@@ -508,8 +511,6 @@ def _places(doc, path=()):
 
 
 def _mutate(rng) -> dict:
-    import copy
-
     doc = copy.deepcopy(BASE)
     for _ in range(int(rng.integers(1, 4))):
         places = list(_places(doc))
@@ -527,10 +528,6 @@ def _mutate(rng) -> dict:
 
 def fuzz_study_files(n: int, seed: int) -> tuple[int, int]:
     """Try ``n`` mutated study files; returns (tried, refused). Any other outcome raises."""
-    import tomli_w
-
-    from railviz.studies import check_case, study_from_toml
-
     rng = np.random.default_rng(seed)
     refused = 0
     for _ in range(n):
@@ -563,11 +560,6 @@ def test_fuzzed_study_files_are_refused_cleanly_many():
 
 
 def test_large_request_prints_an_estimate_small_one_does_not():
-    import io
-
-    from railviz.studies import paper_factorial
-    from railviz.studies.runner import _announce, _unique
-
     big, small = io.StringIO(), io.StringIO()
     study = Study(tuple(paper_factorial()), n_samples=100)
     _announce(_unique(study.tasks()), 2, big)

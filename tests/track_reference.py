@@ -11,7 +11,9 @@ import math
 
 import numpy as np
 
+from railviz import assembly
 from railviz.vehicle import STANDARD_GRAVITY
+from reference import coupling_matrix, newmark_with_contact
 
 
 def dense_track_matrices(track, modes):
@@ -100,8 +102,6 @@ def dense_system(train, track, modes, gravity=STANDARD_GRAVITY):
     Returns mass, damping, stiffness, gravity load and the wheel DOF indices; the track DOFs
     follow the vehicles' in the order modes, sleepers, ballast masses.
     """
-    from railviz import assembly
-
     blocks = [assembly.vehicle_matrices(v, gravity) for v in train.vehicles]
     mt, ct, kt = dense_track_matrices(track, modes)
     ft = np.concatenate([rail_weight_modal_force(track, modes, gravity),
@@ -128,46 +128,14 @@ def dense_newmark_modes(train, track, modes, hertz, x0, speed, z0, dt, n_steps, 
     contact forces, shape (n_steps + 1, n_wheels).
     """
     m, c, k, f, wd = dense_system(train, track, modes)
-    nv, nk, nw = 10 * train.n_vehicles, modes.n_modes, len(wd)
+    nv = 10 * train.n_vehicles
 
     def coupling(t):
-        yw = modes.shapes(x0 + speed * t)
-        b = np.zeros((len(f), nw))
-        for j in range(nw):
-            b[wd[j], j] = -1.0
-            b[nv:nv + nk, j] = yw[j]
-        return b
-
-    def contact(u, b, z):
-        d = -b.T @ u - z
-        return hertz * np.maximum(d, 0.0) ** 1.5
+        return coupling_matrix(len(f), wd, nv, modes.shapes(x0 + speed * t))
 
     b0 = coupling(0.0)
-    p = contact(u0, b0, z0[0])
-    a = np.linalg.solve(m, f + b0 @ p - c @ v0 - k @ u0)
-    s_inv = np.linalg.inv(m + gamma * dt * c + beta * dt**2 * k)
-    u, v = u0.copy(), v0.copy()
-    forces = [p.copy()]
-    for step in range(n_steps):
-        t = (step + 1) * dt
-        ut = u + dt * v + (0.5 - beta) * dt**2 * a
-        vt = v + (1 - gamma) * dt * a
-        b = coupling(t)
-        a_free = s_inv @ (f - c @ vt - k @ ut)
-        h = s_inv @ b
-        free = -b.T @ (ut + beta * dt**2 * a_free) - z0[step + 1]
-        flex = b.T @ h * beta * dt**2
-        for _ in range(100):
-            dpos = np.maximum(free - flex @ p, 0.0)
-            r = p - hertz * dpos**1.5
-            jac = np.eye(nw) + (1.5 * hertz * np.sqrt(dpos))[:, None] * flex
-            dp = np.linalg.solve(jac, r)
-            p = p - dp
-            if np.max(np.abs(dp)) < 1e-9:
-                break
-        p = np.maximum(p, 0.0)
-        a = a_free + h @ p
-        u = ut + beta * dt**2 * a
-        v = vt + gamma * dt * a
-        forces.append(p.copy())
-    return np.array(forces)
+    p0 = hertz * np.maximum(-b0.T @ u0 - z0[0], 0.0) ** 1.5
+    a0 = np.linalg.solve(m, f + b0 @ p0 - c @ v0 - k @ u0)
+    forces, _ = newmark_with_contact(m, c, k, f, coupling, hertz, z0, dt, n_steps, u0, v0, a0,
+                                     p0, beta, gamma)
+    return forces
