@@ -222,21 +222,6 @@ class Result:
     window: tuple | None = None
     end_distance: float = 0.0
 
-    # The first observation point's track histories, read from points[0] (see Notes).
-    rail_displacement = _of_first_point("rail_displacement")
-    rail_acceleration = _of_first_point("rail_acceleration")
-    rail_acceleration_raw = _of_first_point("rail_acceleration_raw")
-    sleeper_displacement = _of_first_point("sleeper_displacement")
-    sleeper_acceleration = _of_first_point("sleeper_acceleration")
-    sleeper_acceleration_raw = _of_first_point("sleeper_acceleration_raw")
-    rail_sleeper_force = _of_first_point("rail_sleeper_force")
-    rail_sleeper_force_quasi_static = _of_first_point("rail_sleeper_force_quasi_static")
-    rail_displacement_self_weight = _of_first_point("rail_displacement_self_weight")
-    sleeper_displacement_self_weight = _of_first_point("sleeper_displacement_self_weight")
-    rail_sleeper_force_self_weight = _of_first_point("rail_sleeper_force_self_weight")
-    rail_displacement_relative = _of_first_point("rail_displacement_relative")
-    sleeper_displacement_relative = _of_first_point("sleeper_displacement_relative")
-
     def __repr__(self) -> str:
         d = self.description
         where = ", ".join(f"{p.position:g}" for p in self.points) or "mid-track"
@@ -422,3 +407,17 @@ class Result:
                                    ("rail_sleeper_force", "N")):
                     cols[f"{name}_{at}_{unit}"] = getattr(p, name)
         return pd.DataFrame(cols)
+
+
+#: The track histories of the first observation point that a :class:`Result` offers as its own
+#: attributes (see its Notes), read from ``points[0]``.
+FIRST_POINT_ATTRIBUTES = (
+    "rail_displacement", "rail_acceleration", "rail_acceleration_raw", "sleeper_displacement",
+    "sleeper_acceleration", "sleeper_acceleration_raw", "rail_sleeper_force",
+    "rail_sleeper_force_quasi_static", "rail_displacement_self_weight",
+    "sleeper_displacement_self_weight", "rail_sleeper_force_self_weight",
+    "rail_displacement_relative", "sleeper_displacement_relative",
+)
+for _name in FIRST_POINT_ATTRIBUTES:
+    setattr(Result, _name, _of_first_point(_name))
+del _name

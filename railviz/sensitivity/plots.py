@@ -52,6 +52,20 @@ def _table(obj, attr: str) -> pd.DataFrame:
     raise ValueError(f"expected a DataFrame or a result with .{attr}, got {type(obj).__name__}")
 
 
+def _rows_each(table, kind: str, output: str, column: str, values, missing: str):
+    """``(value, rows)`` of ``table``'s ``kind`` part for ``output``, one per value of ``column``.
+
+    ``values`` is one value or a sequence; ``missing`` is the message (with ``{output}`` and
+    ``{value}``) of the ValueError raised for a value without rows.
+    """
+    frame = _table(table, kind)
+    for value in (values,) if isinstance(values, str) else tuple(values):
+        rows = frame[(frame["output"] == output) & (frame[column] == value)]
+        if rows.empty:
+            raise ValueError(missing.format(output=output, value=value))
+        yield value, rows
+
+
 def _floor_value(null_floor, method: str, item: str) -> float | None:
     """The null floor of ``method``/``item`` from a float, a mapping, a table or a result."""
     if null_floor is None:
@@ -135,13 +149,9 @@ def contribution_bars(table, output: str, methods: Sequence[str] | str = ("garso
         recurrence group).
     """
     hv = _hv()
-    c = _table(table, "contributions")
-    methods = (methods,) if isinstance(methods, str) else tuple(methods)
     panels = []
-    for method in methods:
-        d = c[(c["output"] == output) & (c["method"] == method)]
-        if d.empty:
-            raise ValueError(f"no contributions for output {output!r} and method {method!r}")
+    for method, d in _rows_each(table, "contributions", output, "method", methods,
+                                "no contributions for output {output!r} and method {value!r}"):
         d = d.assign(x=[INPUT_SYMBOLS.get(i, i) if labels == "symbol" else INPUT_LABELS.get(i, i)
                         for i in d["input"]])
         size = "group_size" if "group_size" in d else "n_sharing_ranking"
@@ -313,13 +323,9 @@ def sobol_bars(table, output: str, indices: Sequence[str] | str = ("S1", "ST"), 
     holoviews.Overlay or holoviews.Layout
     """
     hv = _hv()
-    s = _table(table, "indices")
-    indices = (indices,) if isinstance(indices, str) else tuple(indices)
     panels = []
-    for idx in indices:
-        d = s[(s["output"] == output) & (s["index"] == idx)]
-        if d.empty:
-            raise ValueError(f"no Sobol index {idx!r} for output {output!r}")
+    for idx, d in _rows_each(table, "indices", output, "index", indices,
+                             "no Sobol index {value!r} for output {output!r}"):
         d = d.assign(x=[INPUT_SYMBOLS.get(i, _SHORT_FACTORS.get(i, i)) for i in d["input"]])
         name = "first-order index S1" if idx == "S1" else "total index ST"
         xdim = hv.Dimension("input", label=f"input — {OUTPUT_LABELS.get(output, output)}")

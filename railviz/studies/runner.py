@@ -78,17 +78,9 @@ def simulate_case(case: Case) -> dict:
     ``"report"`` dict (solver statistics, kept in the record but not in the table).
     """
     result = railviz.simulate(
-        case.train(),
-        case.resolved_track(),
-        case.speed,
-        case.build_irregularity(),
-        dt=case.dt,
-        n_modes=case.n_modes,
-        initial=case.initial,
-        filter_cutoff=case.filter_cutoff,
-        observe=case.observe,
-        callback=_between_chunks,
-    )
+        case.train(), case.resolved_track(), case.speed, case.build_irregularity(),
+        dt=case.dt, n_modes=case.n_modes, initial=case.initial,
+        filter_cutoff=case.filter_cutoff, observe=case.observe, callback=_between_chunks)
     out = {k: float(v) for k, v in result.maxima().items()}
     out["dynamic_factor"] = float(result.dynamic_factor)
     rep = result.report
