@@ -13,8 +13,8 @@ from railviz._validation import MAX_SAMPLES, MAX_VEHICLES
 from railviz.parameters import FieldInfo, field_info
 from railviz.track import Track
 
-__all__ = ["integer", "from_field", "positive_int", "nonnegative_int", "jobs", "positive_float", "number",
-           "samples", "modes", "vehicles", "track_length", "filter_cutoff", "out_path"]
+__all__ = ["integer", "from_field", "positive_int", "nonnegative_int", "jobs", "positive_float",
+           "number", "samples", "modes", "vehicles", "track_length", "filter_cutoff", "out_path"]
 
 
 def integer(low: int, high: int | None = None, *, allow: tuple = (), what: str = ""):

@@ -226,7 +226,8 @@ class Result:
         d = self.description
         where = ", ".join(f"{p.position:g}" for p in self.points) or "mid-track"
         return (f"Result({d.get('vehicle', '?')} on {d.get('track', '?')} at "
-                f"{m_s_to_kmh(self.speed):.4g} km/h, {len(self.time)} steps of {self.report.dt:g} s, "
+                f"{m_s_to_kmh(self.speed):.4g} km/h, {len(self.time)} steps of "
+                f"{self.report.dt:g} s, "
                 f"{self.n_wheels} wheels, observed at {where} m)")
 
     def at(self, position: float) -> PointResponse:

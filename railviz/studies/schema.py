@@ -68,22 +68,31 @@ class Column:
     description: str = ""
 
 
-_IDENTITY = (
-    Column("case_id", "-", "str", "", "12-digit hash of the case's resolved definition"),
-    Column("sample", "-", "int", "", "Monte Carlo sample number (0 for a single run)"),
-    Column("seed", "-", "int", "", "irregularity seed of the run (-1: no random part)"),
-    Column("status", "-", "str", "", "'ok' or 'failed'"),
-    Column("error", "-", "str", "", "'ExceptionType: message' of a failed run"),
-)
-_FACTORS = (
-    Column("vehicle", "-", "str", "", "vehicle preset or name"),
-    Column("track", "-", "str", "", "track preset or name"),
-    Column("fastener", "-", "str", "", "'rigid' or 'elastic' (from a uic60-* preset name)"),
-    Column("ground", "-", "str", "", "'sand' or 'clay' (from a uic60-* preset name)"),
-    Column("irregularity", "-", "str", "", "spectrum or defect names, '+'-joined"),
-    Column("speed_kmh", "km/h", "float", "V", "running speed"),
-)
+def _columns(text: str) -> tuple[Column, ...]:
+    """Columns from a text table: name, unit, dtype, symbol (``.`` for none), description."""
+    out = []
+    for line in text.strip().splitlines():
+        name, unit, dtype, symbol, description = line.split(maxsplit=4)
+        out.append(Column(name, unit, dtype, "" if symbol == "." else symbol, description))
+    return tuple(out)
 
+
+# The columns as a table to read (units without spaces; the inputs below have their own).
+_IDENTITY = _columns("""
+case_id    -  str  .  12-digit hash of the case's resolved definition
+sample     -  int  .  Monte Carlo sample number (0 for a single run)
+seed       -  int  .  irregularity seed of the run (-1: no random part)
+status     -  str  .  'ok' or 'failed'
+error      -  str  .  'ExceptionType: message' of a failed run
+""")
+_FACTORS = _columns("""
+vehicle       -     str    .  vehicle preset or name
+track         -     str    .  track preset or name
+fastener      -     str    .  'rigid' or 'elastic' (from a uic60-* preset name)
+ground        -     str    .  'sand' or 'clay' (from a uic60-* preset name)
+irregularity  -     str    .  spectrum or defect names, '+'-joined
+speed_kmh     km/h  float  V  running speed
+""")
 
 def _parameter(name: str, model, field: str, symbol: str) -> Column:
     """An input column that is a model parameter: unit and meaning from its declaration."""
@@ -103,31 +112,27 @@ _INPUTS = (
     Column("irregularity_code", "-", "int", "Irr",
            "1 SNCF, 2 FRA, 3/4 German low/high, 5 other, 0 no random irregularity"),
 )
-_SETTINGS = (
-    Column("n_vehicles", "-", "int", "", "vehicles in the train"),
-    Column("dt_s", "s", "float", "dt", "time step"),
-    Column("n_modes", "-", "int", "K", "rail modes"),
-    Column("initial", "-", "str", "", "initial state: 'static' or 'rest'"),
-)
-_OUTPUTS = (
-    Column("wheel_displacement_m", "m", "float", "Zw", "max. |wheel displacement|"),
-    Column("wheel_acceleration_m_s2", "m/s^2", "float", "Aw", "max. |wheel acceleration|"),
-    Column("contact_force_N", "N", "float", "Pwr", "max. wheel-rail contact force"),
-    Column("rail_displacement_m", "m", "float", "Zr", "max. |rail displacement| at mid-track"),
-    Column("rail_acceleration_m_s2", "m/s^2", "float", "Ar", "max. |rail acceleration|"),
-    Column("rail_sleeper_force_N", "N", "float", "Frs", "max. |rail-sleeper force|"),
-    Column("wheel_displacement_relative_m", "m", "float", "Zw-Z0",
-           "max. |wheel displacement - irregularity under it|"),
-    Column("contact_force_increment_N", "N", "float", "dP",
-           "max. contact force - static wheel load"),
-    Column("rail_displacement_relative_m", "m", "float", "Zr-Zr,g",
-           "max. |rail displacement - its displacement under the track's own weight|"),
-    Column("rail_sleeper_force_increment_N", "N", "float", "dFrs",
-           "max. rail-sleeper force - max. quasi-static one"),
-)
-_EXTRA_OUTPUTS = (
-    Column("dynamic_factor", "-", "float", "", "peak contact force / static wheel load"),
-)
+_SETTINGS = _columns("""
+n_vehicles  -  int    .   vehicles in the train
+dt_s        s  float  dt  time step
+n_modes     -  int    K   rail modes
+initial     -  str    .   initial state: 'static' or 'rest'
+""")
+_OUTPUTS = _columns("""
+wheel_displacement_m           m     float Zw      max. |wheel displacement|
+wheel_acceleration_m_s2        m/s^2 float Aw      max. |wheel acceleration|
+contact_force_N                N     float Pwr     max. wheel-rail contact force
+rail_displacement_m            m     float Zr      max. |rail displacement| at mid-track
+rail_acceleration_m_s2         m/s^2 float Ar      max. |rail acceleration|
+rail_sleeper_force_N           N     float Frs     max. |rail-sleeper force|
+wheel_displacement_relative_m  m     float Zw-Z0   max. |wheel displacement - profile under it|
+contact_force_increment_N      N     float dP      max. contact force - static wheel load
+rail_displacement_relative_m   m     float Zr-Zr,g max. |rail displacement - self-weight value|
+rail_sleeper_force_increment_N N     float dFrs    max. rail-sleeper force - max. quasi-static one
+""")
+_EXTRA_OUTPUTS = _columns("""
+dynamic_factor  -  float  .  peak contact force / static wheel load
+""")
 
 #: Every column of the table by name.
 COLUMNS: dict[str, Column] = {c.name: c for group in (
