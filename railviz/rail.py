@@ -174,12 +174,8 @@ def timoshenko_modes(bending_stiffness: float, mass_per_length: float, length: f
 
     Parameters
     ----------
-    bending_stiffness : float
-        ``EI`` [N m^2].
-    mass_per_length : float
-        ``m_r`` [kg/m].
-    length : float
-        ``l`` [m].
+    bending_stiffness, mass_per_length, length : float
+        ``EI`` [N m^2], ``m_r`` [kg/m] and ``l`` [m], as for :func:`euler_modes`.
     n_modes : int
         Number of wavenumbers ``K`` (``k = 1..K``) [-].
     shear_stiffness : float

@@ -27,6 +27,8 @@ from railviz.irregularity import (
     spectrum_names,
 )
 
+from helpers import refused_file
+
 TWO_PI = 2.0 * math.pi
 FRA_CLASSES = [f"fra{c}" for c in range(1, 7)]
 
@@ -305,11 +307,7 @@ def test_measured_profile_csv_without_header_and_other_separators(tmp_path):
     ],
 )
 def test_measured_profile_bad_csv_errors_name_file_and_line(tmp_path, text, match):
-    path = tmp_path / "bad.csv"
-    path.write_text(text)
-    with pytest.raises(ValueError, match=match) as info:
-        MeasuredProfile.from_csv(path)
-    assert "bad.csv" in str(info.value)
+    refused_file(tmp_path, "bad.csv", text, MeasuredProfile.from_csv, ValueError, match)
 
 
 # ------------------------------------------------------------------------- isolated defects

@@ -442,25 +442,24 @@ def _kill_and_resume(tmp_path, kills: int, rng) -> tuple[int, int, bytes]:
     return survived, mid_study, (out / "results.csv").read_bytes()
 
 
-def test_kill_9_then_resume_gives_a_bit_identical_table(tmp_path):
+def _check_kills_then_resume(tmp_path, kills: int, seed: int) -> None:
+    """A study killed ``kills`` times with SIGKILL and resumed gives the uninterrupted table."""
     toml = _long_study(tmp_path / "s.toml", 4, 40.0)
     ref = tmp_path / "ref"
     proc = _start(toml, ref, "--jobs", "1", "--no-progress")
     proc.communicate(timeout=600)
-    survived, mid_study, resumed = _kill_and_resume(tmp_path, 2, np.random.default_rng(1))
-    assert survived == 2 and mid_study >= 1
+    survived, mid_study, resumed = _kill_and_resume(tmp_path, kills, np.random.default_rng(seed))
+    assert survived == kills and mid_study >= 1
     assert resumed == (ref / "results.csv").read_bytes()
+
+
+def test_kill_9_then_resume_gives_a_bit_identical_table(tmp_path):
+    _check_kills_then_resume(tmp_path, 2, seed=1)
 
 
 @pytest.mark.slow
 def test_many_kills_then_resume_gives_a_bit_identical_table(tmp_path):
-    toml = _long_study(tmp_path / "s.toml", 4, 40.0)
-    ref = tmp_path / "ref"
-    proc = _start(toml, ref, "--jobs", "1", "--no-progress")
-    proc.communicate(timeout=600)
-    survived, mid_study, resumed = _kill_and_resume(tmp_path, 15, np.random.default_rng(2))
-    assert survived == 15 and mid_study >= 1
-    assert resumed == (ref / "results.csv").read_bytes()
+    _check_kills_then_resume(tmp_path, 15, seed=2)
 
 
 @pytest.mark.slow

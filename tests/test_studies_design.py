@@ -20,6 +20,8 @@ from railviz.studies import (
 )
 from railviz.studies.case import INPUT_COLUMNS, irregularity_code
 
+from helpers import refused_file
+
 
 # --------------------------------------------------------------------------------------------
 # the paper's factorial
@@ -306,12 +308,9 @@ def test_toml_grid_defaults_and_cases(tmp_path):
     ],
 )
 def test_toml_errors_name_the_key(tmp_path, body, message):
-    path = tmp_path / "bad.toml"
-    path.write_text(body)
-    with pytest.raises(StudyDefinitionError, match=message) as info:
-        load_study(path)
-    assert str(path) in str(info.value)
-    assert "\n" not in str(info.value).strip() or "TOML" in str(info.value)
+    text = refused_file(tmp_path, "bad.toml", body, load_study, StudyDefinitionError, message)
+    assert str(tmp_path / "bad.toml") in text
+    assert "\n" not in text.strip() or "TOML" in text
 
 
 def test_toml_design_table():

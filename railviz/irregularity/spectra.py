@@ -246,6 +246,7 @@ def find_spectrum(family: str, level: str = "") -> SpectrumInfo:
     Returns
     -------
     SpectrumInfo
+        The one registered spectrum of that family and level.
 
     Raises
     ------
@@ -327,7 +328,7 @@ def default_band(name: str) -> tuple[float, float]:
     Parameters
     ----------
     name : str
-        Spectrum name, one of :func:`spectrum_names`.
+        A registered spectrum (see :func:`spectrum_names`).
 
     Returns
     -------
