@@ -62,6 +62,14 @@ def execute(name: str):
     return nb, json.loads(line[len(MARKER):])
 
 
+def _summary_fixture(name: str):
+    """A module-scoped fixture: the summary of notebook ``name``, executed once."""
+    @pytest.fixture(scope="module")
+    def summary():
+        return execute(name)[1]
+    return summary
+
+
 # --- Stored form (no execution) -------------------------------------------------------------
 
 @pytest.mark.parametrize("name", NAMES)
@@ -80,9 +88,7 @@ def test_notebook_is_stored_clean(name):
 
 # --- 01: the validation case ----------------------------------------------------------------
 
-@pytest.fixture(scope="module")
-def validation():
-    return execute("01_validation_case.ipynb")[1]
+validation = _summary_fixture("01_validation_case.ipynb")
 
 
 def test_validation_case_model_size_and_loads(validation):
@@ -121,9 +127,7 @@ def test_validation_case_spectra_and_filter(validation):
 
 # --- 02: speed and stiffness ----------------------------------------------------------------
 
-@pytest.fixture(scope="module")
-def speed_stiffness():
-    return execute("02_speed_and_stiffness.ipynb")[1]
+speed_stiffness = _summary_fixture("02_speed_and_stiffness.ipynb")
 
 
 def test_dipped_joint_force_grows_with_speed(speed_stiffness):
@@ -163,9 +167,7 @@ def test_track_stiffness_spreads_the_load(speed_stiffness):
 
 # --- 03: defects and trains -----------------------------------------------------------------
 
-@pytest.fixture(scope="module")
-def defects():
-    return execute("03_defects_and_trains.ipynb")[1]
+defects = _summary_fixture("03_defects_and_trains.ipynb")
 
 
 def test_isolated_and_combined_defects(defects):
@@ -204,9 +206,7 @@ def test_seeded_runs_are_reproducible(defects):
 
 # --- 04: sensitivity --------------------------------------------------------------------------
 
-@pytest.fixture(scope="module")
-def sensitivity_nb():
-    return execute("04_sensitivity.ipynb")[1]
+sensitivity_nb = _summary_fixture("04_sensitivity.ipynb")
 
 
 def test_sensitivity_study_ties_inputs_in_pairs(sensitivity_nb):
@@ -254,9 +254,7 @@ def test_sensitivity_networks_calibration_and_sobol(sensitivity_nb):
 
 # --- 05: receptance, decay rate and short-wave roughness --------------------------------------
 
-@pytest.fixture(scope="module")
-def receptance_nb():
-    return execute("05_receptance_and_roughness.ipynb")[1]
+receptance_nb = _summary_fixture("05_receptance_and_roughness.ipynb")
 
 
 def test_receptance_resonances_and_pinned_pinned(receptance_nb):
