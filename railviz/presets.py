@@ -46,6 +46,10 @@ __all__ = [
     "UNITS",
 ]
 
+# Each vehicle is written out parameter by parameter, as a column of the paper's tables: the
+# three look alike on purpose, so that every value can be checked against its source line by
+# line (a loop over a table would hide which number came from where).
+
 #: ALn 688 diesel railcar of the validation case (paper, Table 1).
 ALN688 = Vehicle(
     name="ALn688",

@@ -57,6 +57,10 @@ US = 1.0e-6
 #: Kilograms in one tonne [kg per t].
 TONNE = 1.0e3
 
+# One function per direction and quantity, alike on purpose: each is a plain, documented
+# function (units in its docstring, found by name in the API reference) rather than one made
+# by a factory.
+
 
 def kmh_to_m_s(speed_kmh):
     """Speed in km/h to m/s.

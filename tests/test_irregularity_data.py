@@ -254,6 +254,7 @@ def test_seeds_of_random_parts():
 
 # A study.toml written by railviz before the irregularity package, with the case ids that
 # version gave these cases: the ids must not change, or old study folders would recompute.
+# The file is kept byte for byte as written (its repeated case keys are the format's).
 _OLD_STUDY = textwrap.dedent("""\
     # railviz study definition (railviz 0.1.0); read with railviz.studies.load_study
 

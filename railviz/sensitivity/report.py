@@ -57,7 +57,8 @@ REGENERATE_COMMAND = ("railviz study paper --out <study-dir> && railviz sensitiv
                       "--out <dir> --write-package-data")
 
 #: The paper's hierarchies (section 3.3, Figures 9-11), most important first, as input
-#: symbols; ``note`` records how the text was read.
+#: symbols; ``note`` records how the text was read. (One entry per figure, alike on purpose:
+#: the readings are data, each to be checked against its figure.)
 PAPER_HIERARCHY: dict[str, dict] = {
     "Zw": dict(order=("Kp", "Kf", "Cf", "Cp", "V", "Ks2", "Mv", "Irr"),
                note="Fig. 9a: fastener and ground stiffness first (Kf slightly lower); Cf, Cp "
