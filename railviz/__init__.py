@@ -9,8 +9,9 @@ Examples
 --------
 >>> import railviz
 >>> from railviz import presets
+>>> from railviz.units import kmh_to_m_s
 >>> result = railviz.simulate(presets.vehicle("ALn688"), presets.track("alcamo-marsala"),
-...                           speed=90 / 3.6)
+...                           speed=kmh_to_m_s(90))
 >>> result.n_dof
 410
 """

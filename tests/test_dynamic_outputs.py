@@ -8,6 +8,7 @@ from railviz import assembly
 from railviz.irregularity import RandomProfile
 from railviz.result import ABSOLUTE_OUTPUTS, DYNAMIC_OUTPUTS, MAXIMA_KEYS
 from railviz import solver
+from railviz.units import kmh_to_m_s
 
 G = 9.81
 
@@ -74,7 +75,7 @@ def section(alcamo):
 @pytest.fixture(scope="module")
 def crawl(aln688, section):
     """A smooth rail passed at 15 km/h: the response is the quasi-static one."""
-    return railviz.simulate(aln688, section, 15 / 3.6, None, dt=1.5e-4)
+    return railviz.simulate(aln688, section, kmh_to_m_s(15), None, dt=1.5e-4)
 
 
 def test_increments_vanish_at_crawling_speed(crawl):
@@ -108,7 +109,7 @@ def test_relative_displacements_are_the_static_deflection(crawl, aln688, section
 
 
 def test_relative_wheel_displacement_removes_the_profile(aln688, alcamo):
-    res = railviz.simulate(aln688, alcamo, 90 / 3.6, RandomProfile("fra5", seed=3))
+    res = railviz.simulate(aln688, alcamo, kmh_to_m_s(90), RandomProfile("fra5", seed=3))
     m = res.maxima()
     # The profile itself is millimetres; the wheel relative to it moves by about the track's
     # static deflection.

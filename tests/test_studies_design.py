@@ -19,6 +19,7 @@ from railviz.studies import (
     study_from_toml,
 )
 from railviz.studies.case import INPUT_COLUMNS, irregularity_code
+from railviz.units import kmh_to_m_s
 
 from helpers import refused_file
 
@@ -113,7 +114,7 @@ def test_paper_factorial_options():
 # --------------------------------------------------------------------------------------------
 def test_case_id_is_stable_and_content_based():
     a = Case.from_kmh("ETR500", "uic60-rigid-sand", 108, "sncf")
-    b = Case("ETR500", presets.track("uic60-rigid-sand"), 108 / 3.6, RandomProfile("sncf", seed=1))
+    b = Case("ETR500", presets.track("uic60-rigid-sand"), kmh_to_m_s(108), RandomProfile("sncf", seed=1))
     assert a.case_id == b.case_id  # preset name or the same Track object: same physics
     assert len(a.case_id) == 12
     assert a.with_seed(2).case_id != a.case_id
