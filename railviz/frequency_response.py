@@ -72,6 +72,8 @@ _BATCH_ENTRIES = 2_000_000
 class Receptance:
     """A point or transfer receptance of the track over frequency.
 
+    Returned by :func:`receptance`; :meth:`to_dataframe` gives it as a tidy table.
+
     Attributes
     ----------
     frequency : ndarray, shape (n,)

@@ -44,6 +44,8 @@ _METADATA_KEY = "railviz"
 class FieldInfo:
     """Unit, symbol, meaning and valid range of one parameter.
 
+    Made by :func:`quantity` for a model's field; read with :func:`field_info`.
+
     Parameters
     ----------
     name : str

@@ -34,6 +34,9 @@ _INFLUENCE_HALF_WIDTH_BAYS = 40
 class TrackReference:
     """Static reference values of the track at one observation point.
 
+    Computed by :func:`railviz.solver.track_reference`: the self-weight state and the
+    quasi-static passage of the module's description.
+
     Attributes
     ----------
     position : float

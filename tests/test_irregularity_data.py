@@ -6,6 +6,7 @@ import argparse
 import json
 import math
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -254,49 +255,8 @@ def test_seeds_of_random_parts():
 
 # A study.toml written by railviz before the irregularity package, with the case ids that
 # version gave these cases: the ids must not change, or old study folders would recompute.
-# The file is kept byte for byte as written (its repeated case keys are the format's).
-_OLD_STUDY = textwrap.dedent("""\
-    # railviz study definition (railviz 0.1.0); read with railviz.studies.load_study
-
-    [study]
-    name = ""
-    samples = 2
-    seed = 5
-    percentiles = [5.0, 50.0, 95.0]
-
-    [[case]]
-    vehicle = "ETR500"
-    track = "uic60-rigid-sand"
-    speed = 30.0
-    irregularity = [{kind = "random", spectrum = "sncf", seed = 1, wavelength_min = 1.0, wavelength_max = 100.0, n_frequencies = 1000}]
-    n_vehicles = 1
-    dt = 0.0001
-    initial = "static"
-    filter_cutoff = 500.0
-    labels = {speed_kmh = 108.0}
-
-    [[case]]
-    vehicle = "ETR500"
-    track = "uic60-rigid-sand"
-    speed = 30.0
-    irregularity = [{kind = "random", spectrum = "fra5", seed = 3, wavelength_min = 1.0, wavelength_max = 100.0, n_frequencies = 1000}, {kind = "dipped_joint", depth = 0.002, length = 0.5, position = 15.0}]
-    n_vehicles = 1
-    dt = 0.0001
-    initial = "static"
-    filter_cutoff = 500.0
-    labels = {speed_kmh = 108.0}
-
-    [[case]]
-    vehicle = "C62A"
-    track = "uic60-elastic-clay"
-    speed = 20.0
-    irregularity = [{kind = "wheel_flat", depth = 0.0005, length = 0.08, wheel = 1, phase = 0.0}]
-    n_vehicles = 1
-    dt = 0.0001
-    initial = "static"
-    filter_cutoff = 500.0
-    labels = {speed_kmh = 72.0}
-    """)
+# The file is kept byte for byte as written.
+_OLD_STUDY = (Path(__file__).parent / "data" / "study_railviz_0.1.0.toml").read_text()
 _OLD_IDS = ["6ef2de4afe97", "df85531444da", "ebbc2ceb447d"]
 
 
@@ -314,14 +274,13 @@ def test_old_study_files_load_with_their_case_ids():
     assert [c.case_id for c in again.cases] == _OLD_IDS
 
 
+# The [defaults] table of the small study files below.
+_C62A_DEFAULTS = '[defaults]\nvehicle = "C62A"\ntrack = "uic60-rigid-sand"\nspeed = 20.0\n\n'
+
+
 def test_old_profile_cases_resolve_their_file(tmp_path):
     (tmp_path / "m.csv").write_text("0,0\n100,0.001\n")
-    text = textwrap.dedent("""\
-        [defaults]
-        vehicle = "C62A"
-        track = "uic60-rigid-sand"
-        speed = 20.0
-
+    text = _C62A_DEFAULTS + textwrap.dedent("""\
         [[case]]
         irregularity = [{kind = "profile", path = "m.csv"}]
         """)
@@ -338,12 +297,7 @@ def test_unknown_kind_in_a_study_fails_clearly():
 
 
 def test_new_kinds_in_a_study_file():
-    text = textwrap.dedent("""\
-        [defaults]
-        vehicle = "C62A"
-        track = "uic60-rigid-sand"
-        speed = 20.0
-
+    text = _C62A_DEFAULTS + textwrap.dedent("""\
         [[case]]
         irregularity = [{spectrum = "fra6"}, {kind = "roughness", rail = "iso3095", level_offset = 5.0},
                         {kind = "corrugation", wavelength = 0.05, depth = 5e-5, length = 2.0, position = 30.0}]

@@ -129,11 +129,6 @@ class RandomProfile(Irregularity):
         """Shortest wavelength of the band, :math:`\\lambda_{min}` [m]."""
         return self.wavelength_min
 
-    @property
-    def label(self) -> str:
-        """The spectrum name."""
-        return self.spectrum
-
     def sample(self, x) -> np.ndarray:
         """Profile :math:`z_0(x)` [m] at track positions ``x`` [m] (any shape)."""
         xs = check_array_finite("x", x, "m")
@@ -152,3 +147,8 @@ class RandomProfile(Irregularity):
             f"{self.seed}, wavelengths {self.wavelength_min:g}-{self.wavelength_max:g} m, "
             f"std {self.std * 1e3:.2f} mm"
         )
+
+    @property
+    def label(self) -> str:
+        """The spectrum name."""
+        return self.spectrum

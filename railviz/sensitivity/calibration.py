@@ -46,6 +46,8 @@ _NOISE = 0.01
 class CalibrationCase:
     """A synthetic response with known drivers.
 
+    One of :data:`CALIBRATION_CASES`: does the ANN put the true driver(s) first?
+
     Attributes
     ----------
     name : str
@@ -78,6 +80,8 @@ _NULL = "null"
 @dataclass(frozen=True)
 class CalibrationResult:
     """Outcome of the calibration ensembles.
+
+    The verdict of every case and the null floor of every measure (module description).
 
     Attributes
     ----------

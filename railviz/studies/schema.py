@@ -47,6 +47,8 @@ __all__ = [
 class Column:
     """One column of the study table.
 
+    The groups below declare every column once; :data:`COLUMNS` holds them by name.
+
     Parameters
     ----------
     name : str
