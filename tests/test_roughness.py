@@ -9,6 +9,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 import railviz.irregularity as irr
+from railviz import cli
 from railviz.irregularity import (
     Corrugation,
     RandomProfile,
@@ -198,8 +199,6 @@ def test_resolution_check_in_words():
 
 
 def test_simulate_options_build_the_sum(capsys):
-    from railviz import cli
-
     args = cli.build_parser().parse_args([
         "simulate", "--irregularity", "fra6", "--roughness", "--roughness", "seed=3,offset=-5",
         "--corrugation", "wavelength=0.05,depth=5e-5,length=2,position=30"])

@@ -5,7 +5,7 @@ import argparse
 import pytest
 
 from railviz import cli
-from railviz.sensitivity import _cli
+from railviz.sensitivity import DYNAMIC_OUTPUTS, _cli, load_precomputed
 from railviz.testing import synthetic_study_table
 
 
@@ -42,7 +42,6 @@ def test_cli_writes_tables_report_and_plots(study_dir, tmp_path, capsys):
     printed = capsys.readouterr()
     assert "admissible networks (acceptable reading of Table 6)" in printed.out
     assert printed.err == ""
-    from railviz.sensitivity import load_precomputed
 
     tables = load_precomputed(out / "sensitivity.csv")
     assert set(tables["ann_summary"]["output"]) == {"contact_force_increment_N"}
@@ -60,7 +59,6 @@ def test_cli_defaults_to_the_dynamic_outputs_and_reports_empty_outputs_in_plain_
     assert code == 0
     printed = capsys.readouterr()
     lines = printed.out.splitlines()
-    from railviz.sensitivity import DYNAMIC_OUTPUTS
 
     for name in DYNAMIC_OUTPUTS:
         msg = [ln for ln in lines if ln.startswith(f"{name}: ")]

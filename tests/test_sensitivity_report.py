@@ -1,5 +1,6 @@
 """Comparison of the methods, the markdown report, the tidy file and the HoloViews charts."""
 
+import os
 import subprocess
 import sys
 
@@ -16,12 +17,14 @@ from railviz.sensitivity import (
     factorial_sobol,
     load_precomputed,
     paper_comparison,
+    plots,
     ranking_agreement,
     sobol_on_simulator,
     to_tidy,
     write_precomputed,
     write_report,
 )
+from railviz.sensitivity.figures import save_chart, write_figures
 from railviz.sensitivity.report import ANALYSES, _reason
 from railviz.sensitivity.sobol import paper_input_bounds
 from railviz.testing import synthetic_study_table
@@ -98,8 +101,6 @@ def test_report_shows_every_part(results, tmp_path):
 
 
 def _umask():
-    import os
-
     m = os.umask(0)
     os.umask(m)
     return m
@@ -155,8 +156,6 @@ def test_load_precomputed_names_the_regeneration_command(tmp_path):
 
 
 def test_bar_charts(results):
-    from railviz.sensitivity import plots
-
     ann, fac, sim = results
     out = "contact_force_increment_N"
     floor = ann.calibration.null_floor
@@ -196,9 +195,6 @@ def test_bar_charts(results):
 
 
 def test_charts_are_written_offline_as_html_and_png(results, tmp_path):
-    from railviz.sensitivity import plots
-    from railviz.sensitivity.figures import save_chart
-
     ann, _, _ = results
     chart = plots.contribution_bars(ann, "rail_displacement_m", ("garson", "olden"),
                                     null_floor=ann.calibration.null_floor)
@@ -219,8 +215,6 @@ def test_charts_are_written_offline_as_html_and_png(results, tmp_path):
 
 @pytest.mark.slow
 def test_write_figures_writes_every_chart(results, tmp_path):
-    from railviz.sensitivity.figures import write_figures
-
     ann, fac, sim = results
     written = write_figures(tmp_path, ann, fac, sim)
     names = {p.name for p in written}

@@ -1,21 +1,25 @@
 """Study definitions: cases, the paper's factorial, TOML files, seeds (no simulation here)."""
 
 import textwrap
+from pathlib import Path
 
 import pytest
 
 from railviz import presets
 from railviz.irregularity import DippedJoint, RandomProfile, WheelFlat
+from railviz.result import MAXIMA_KEYS
 from railviz.studies import (
     Case,
     Study,
     StudyDefinitionError,
+    case_from_inputs,
     design,
     design_names,
     factorial,
     load_study,
     paper_factorial,
     sample_seeds,
+    schema,
     study_from_toml,
 )
 from railviz.studies.case import INPUT_COLUMNS, irregularity_code
@@ -230,8 +234,6 @@ def test_toml_round_trip(paper):
 
 
 def test_example_speed_sweep_file_loads():
-    from pathlib import Path
-
     path = Path(__file__).resolve().parents[1] / "examples" / "speed_sweep.toml"
     study = load_study(path)
     assert len(study) >= 4
@@ -323,8 +325,6 @@ def test_toml_design_table():
 
 
 def test_case_from_inputs_reproduces_a_paper_case_and_varies_inputs_independently():
-    from railviz.studies import case_from_inputs
-
     paper = paper_factorial()[0]  # C62A, rigid, sand, SNCF, 54 km/h
     x = [15.0, 100e3, 1000e6, 84000.0, 5.32e6, 230e6, 48.52e3, 1]
     assert case_from_inputs(x).case_id == paper.case_id
@@ -349,8 +349,6 @@ def test_case_from_inputs_reproduces_a_paper_case_and_varies_inputs_independentl
 
 
 def test_factorial_over_tracks_relabels_fastener_and_ground():
-    from railviz.studies import factorial
-
     base = paper_factorial()[0]  # rigid, sand
     (case,) = factorial(base, track=["uic60-elastic-clay"])
     labels = case.factor_labels()
@@ -359,8 +357,6 @@ def test_factorial_over_tracks_relabels_fastener_and_ground():
 
 
 def test_labels_cannot_overwrite_table_columns():
-    import pytest
-
     base = paper_factorial()[0]
     for name in ("seed", "case_id", "sample", "contact_force_N", "speed_m_s"):
         with pytest.raises(ValueError, match=f"label '{name}' would overwrite a column"):
@@ -368,9 +364,6 @@ def test_labels_cannot_overwrite_table_columns():
 
 
 def test_table_schema_declares_every_output_of_a_result():
-    from railviz.result import MAXIMA_KEYS
-    from railviz.studies import schema
-
     assert set(MAXIMA_KEYS) <= set(schema.COLUMNS)
     assert schema.table_columns()[-len(schema.OUTPUT_COLUMNS) - 1:-1] == list(MAXIMA_KEYS)
     for name in MAXIMA_KEYS:  # units in the names agree with the declared units

@@ -5,6 +5,7 @@ Kept quick with few cases of the ETR 500 (the fastest paper vehicle) at the high
 the whole 64-case study at the paper's settings is marked slow.
 """
 
+import argparse
 import json
 import textwrap
 from pathlib import Path
@@ -25,7 +26,7 @@ from railviz.studies import (
     run_cases,
     run_study,
 )
-from railviz.studies._cli import main as cli_main
+from railviz.studies._cli import main as cli_main, register
 
 
 
@@ -144,10 +145,6 @@ def test_cli_run_status_and_errors(tmp_path, capsys):
 
 
 def test_cli_register_into_a_parser():
-    import argparse
-
-    from railviz.studies._cli import register
-
     parser = argparse.ArgumentParser(prog="railviz")
     register(parser.add_subparsers(dest="command"))
     args = parser.parse_args(["study", "paper", "--out", "x", "--jobs", "2", "--local-cluster",

@@ -220,7 +220,7 @@ class _Joblib(_Backend):
         if interrupted:
             # loky keeps its workers for reuse (5 minutes idle); a stopped study must not
             # leave them behind, nor wait for the cases they are running.
-            from joblib.externals.loky import reusable_executor
+            from joblib.externals.loky import reusable_executor  # joblib: see run()
 
             executor = reusable_executor._executor
             if executor is not None:
@@ -243,7 +243,7 @@ def dask_security(security):
     if security is None or isinstance(security, Security):
         return security if security is not None else Security()
     if isinstance(security, (str, os.PathLike)):
-        import yaml
+        import yaml  # comes with Dask, loaded with it
 
         path = Path(security)
         try:
@@ -322,7 +322,7 @@ class _Dask(_Backend):
         return self._client
 
     def run(self, tasks, evaluate):
-        from dask.distributed import as_completed
+        from dask.distributed import as_completed  # only for a Dask run (seconds)
 
         self.open()
         client = self._client
