@@ -132,7 +132,7 @@ def test_case_id_is_stable_and_content_based():
 
 
 def test_case_validation_messages():
-    with pytest.raises(ValueError, match=r"speed must be in \(0, 200\] \[m/s\]"):
+    with pytest.raises(ValueError, match=r"speed must be > 0 \[m/s\]"):
         Case("ETR500", "uic60-rigid-sand", -1.0)
     with pytest.raises(ValueError, match="n_vehicles must be an integer"):
         Case("ETR500", "uic60-rigid-sand", 30.0, n_vehicles=0)
@@ -291,7 +291,7 @@ def test_toml_grid_defaults_and_cases(tmp_path):
         ("[[case]]\nvehicle = 'ETR500'\ntrack = 'uic60-rigid-sand'\nspeed_kmh = 'fast'\n",
          r"speed_kmh: must be a number \[km/h\], got 'fast'"),
         ("[[case]]\nvehicle = 'ETR500'\ntrack = 'uic60-rigid-sand'\nspeed = -3\n",
-         r"speed must be in \(0, 200\] \[m/s\]"),
+         r"speed must be > 0 \[m/s\]"),
         ("[[case]]\nvehicle = 'ETR500'\ntrack = { preset = 'uic60-rigid-sand', "
          "rail_pad_stiffness = -1 }\nspeed = 3\n",
          r"track: rail_pad_stiffness must be > 0 \[N/m\], got -1"),

@@ -138,7 +138,7 @@ def test_cli_run_status_and_errors(tmp_path, capsys):
     bad.write_text("[[case]]\nvehicle = 'ETR500'\ntrack = 'uic60-rigid-sand'\nspeed = -1\n")
     assert cli_main(["study", "run", str(bad), "--out", str(tmp_path / "b")]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and "speed must be in (0, 200] [m/s]" in err
+    assert err.count("\n") == 0 and "speed must be > 0 [m/s]" in err
     assert cli_main(["study", "status", str(tmp_path / "nothing")]) == 2
     assert "not a study folder" in capsys.readouterr().err
     assert cli_main(["study", "run", str(tmp_path / "missing.toml"), "--out", "x"]) == 2

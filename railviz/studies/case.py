@@ -26,7 +26,6 @@ from railviz import irregularity as rv_irregularity
 from railviz import presets
 from railviz._validation import MAX_MODES, MAX_VEHICLES, check_integer, check_positive
 from railviz.irregularity import with_seeds
-from railviz.parameters import SPEED
 from railviz.studies.schema import (  # the column names are re-exported from here too
     COLUMNS,
     EXTRA_OUTPUT_COLUMNS,
@@ -269,7 +268,7 @@ class Case:
                 f"track must be a preset name or a Track, got {type(self.track).__name__}"
             )
         set_ = object.__setattr__
-        set_(self, "speed", SPEED.check(self.speed))
+        set_(self, "speed", check_positive("speed", self.speed, "m/s"))
         set_(self, "irregularity", _as_components(self.irregularity))
         set_(self, "n_vehicles", check_integer("n_vehicles", self.n_vehicles, 1, MAX_VEHICLES))
         if self.spacing is not None:
