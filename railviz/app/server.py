@@ -82,19 +82,30 @@ def create_app(pool: RunPool | None = None, study_root=None):
             view.controls.notice = "Some values of the link were refused: " + " ".join(problems)
         pn.state.location.sync(view.controls, {name: name for name in SIMULATION_PARAMETERS})
     sensitivity = SensitivityView(root=study_root or _STUDY_ROOT)
-    tabs = pn.Tabs(("Simulation", view.results_panel()), ("Compare and sweep", view.compare_panel()),
-                   ("Track receptance", view.receptance), ("Sensitivity", sensitivity), ("Help", help_panel()),
+    # Every tab but the first is built when first opened: the first page carries only what it shows.
+    later = [("Compare and sweep", view.compare_panel), ("Track receptance", lambda: view.receptance),
+             ("Sensitivity", lambda: sensitivity), ("Help", help_panel)]
+    holders = [pn.Column(sizing_mode="stretch_width") for _ in later]
+    tabs = pn.Tabs(("Simulation", view.results_panel()), *zip((name for name, _ in later), holders),
                    dynamic=True, sizing_mode="stretch_width", css_classes=["rv-tabs"])
-    # The receptance is computed only while its tab is open.
-    tabs.param.watch(lambda e: setattr(view.receptance, "active", e.new == 2), "active")
+
+    def on_tab(event):
+        if event.new > 0 and not holders[event.new - 1].objects:
+            holders[event.new - 1].objects = [later[event.new - 1][1]()]
+        view.receptance.active = event.new == 2  # the receptance is computed only while its tab is open
+
+    tabs.param.watch(on_tab, "active")
     # Bootstrap: its CSS and JS are bundled with Panel (the Fast design fetches a web font),
     # so the page works offline.
     template = pn.template.BootstrapTemplate(
         title=TITLE, sidebar=[view.controls_panel()], main=[tabs], sidebar_width=360,
         header_background="#1f5f8b",
     )
-    if in_session:
+    # The default case (and any case run before) is in the pool's cache: the page is sent with
+    # its plots. Otherwise the run starts when the page has loaded.
+    if in_session and not view.show_cached():
         pn.state.onload(view.request)
+    if in_session:
         pn.state.on_session_destroyed(lambda context: (view.close(), sensitivity.close()))
     template.view = view  # for tests and notebooks
     template.sensitivity = sensitivity

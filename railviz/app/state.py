@@ -43,7 +43,7 @@ __all__ = [
     "SimulationControls", "SimulationInputs", "RunOutcome", "RunCancelled", "RunBudget",
     "BudgetExceeded", "SIMULATION_PARAMETERS", "TRACK_PARAMETERS", "build_inputs", "run_inputs",
     "run_settings", "unused_parameters", "summarize", "spectrum_families", "describe_settings",
-    "DEFAULT_BUDGET",
+    "DEFAULT_BUDGET", "resolution_notes",
 ]
 
 log = logging.getLogger("railviz.app")
@@ -61,6 +61,11 @@ DEFAULT_TRACK = "alcamo-marsala"
 DEFAULT_SPECTRUM = "fra6"
 NO_IRREGULARITY = "none"
 DEFECTS = ["none", "dipped joint", "wheel flat"]
+OFF = "off"
+#: Roughness spectra offered by the dashboard: label -> registry name.
+ROUGHNESS_SPECTRA = {"off": OFF, "ISO 3095 limit (noise test track)": "iso3095"}
+CORRUGATION = [OFF, "periodic", "isolated"]
+UM_PER_M = 1.0e6  # µm per m
 
 
 # --- irregularity spectra -------------------------------------------------------------------------
@@ -104,7 +109,7 @@ TRACK_PARAMETERS: dict[str, tuple[str, float]] = {
     "subgrade_damping_kNs_m": ("subgrade_damping", KN_S_PER_M),
 }
 #: Controls a track preset fills (besides the four above).
-PRESET_FILLED = (*TRACK_PARAMETERS, "n_modes", "joint_position_m")
+PRESET_FILLED = (*TRACK_PARAMETERS, "n_modes", "joint_position_m", "corrugation_position_m")
 
 
 def _preset_display_values(track_name: str) -> dict[str, float]:
@@ -113,6 +118,7 @@ def _preset_display_values(track_name: str) -> dict[str, float]:
     for name, (attribute, scale) in TRACK_PARAMETERS.items():
         values[name] = _round_sig(getattr(track, attribute) / scale)
     values["joint_position_m"] = round(track.length / 2.0, 1)
+    values["corrugation_position_m"] = round(track.length / 2.0, 1)
     values["n_modes"] = int(track.n_modes)
     return values
 
@@ -140,15 +146,21 @@ SIMULATION_PARAMETERS = [
     "vehicle", "n_vehicles", "track", "speed_kmh",
     *TRACK_PARAMETERS,
     "spectrum", "spectrum_class", "seed",
+    "roughness", "roughness_level_dB", "roughness_shortest_mm",
+    "corrugation", "corrugation_wavelength_mm", "corrugation_depth_um", "corrugation_length_m",
+    "corrugation_position_m",
     "defect", "joint_depth_mm", "joint_length_m", "joint_position_m",
     "flat_depth_mm", "flat_length_mm", "flat_wheel",
-    "dt_us", "n_modes", "initial",
+    "dt_us", "n_modes", "filter_Hz", "initial",
 ]
 
 _DEFECT_PARAMETERS = {
     "dipped joint": {"joint_depth_mm", "joint_length_m", "joint_position_m"},
     "wheel flat": {"flat_depth_mm", "flat_length_mm", "flat_wheel"},
 }
+_ROUGHNESS_PARAMETERS = {"roughness_level_dB", "roughness_shortest_mm"}
+_CORRUGATION_PARAMETERS = {"corrugation_wavelength_mm", "corrugation_depth_um", "corrugation_length_m",
+                           "corrugation_position_m"}
 
 
 def unused_parameters(settings: dict) -> set[str]:
@@ -157,7 +169,15 @@ def unused_parameters(settings: dict) -> set[str]:
     unused = set().union(*(names for defect, names in _DEFECT_PARAMETERS.items()
                            if defect != settings["defect"]))
     if settings["spectrum"] == NO_IRREGULARITY:
-        unused |= {"spectrum_class", "seed"}
+        unused.add("spectrum_class")
+        if settings["roughness"] == OFF:
+            unused.add("seed")  # the seed draws the random profile and the roughness
+    if settings["roughness"] == OFF:
+        unused |= _ROUGHNESS_PARAMETERS
+    if settings["corrugation"] == OFF:
+        unused |= _CORRUGATION_PARAMETERS
+    elif settings["corrugation"] == "periodic":
+        unused |= {"corrugation_length_m", "corrugation_position_m"}
     return unused
 
 
@@ -325,7 +345,46 @@ class SimulationControls(param.Parameterized):
             "German low or high disturbance.")
     seed = param.Integer(
         default=1, bounds=(0, 2**32 - 1), label="Seed",
-        doc="Which random profile of the spectrum is drawn; the same seed gives the same profile.")
+        doc="Which random profile of the spectrum (and of the roughness) is drawn; the same seed gives "
+            "the same profile.")
+    roughness = param.Selector(
+        default=OFF, objects=ROUGHNESS_SPECTRA, label="Short-wave roughness",
+        doc="Fine unevenness of the rail head, wavelengths from a few millimetres to 40 cm, the kind "
+            "measured for rolling noise: off, or the roughness limit of the standard pass-by noise test "
+            "track (a smooth, well-ground rail). It makes the rail ring at hundreds of hertz.")
+    roughness_level_dB = param.Number(
+        default=0.0, bounds=(-40.0, 40.0), softbounds=(-20.0, 30.0), step=1.0,
+        label="Roughness above the limit [dB]",
+        doc="Raises every band of the roughness spectrum (levels in dB re 1 µm) by this much; 0 is the "
+            "limit itself, about 0.9 µm RMS in the 6.3 cm band. A freshly ground rail is 5–10 dB below "
+            "it, a rough rail 10–20 dB above; +6 dB doubles the roughness.")
+    roughness_shortest_mm = param.Number(
+        default=10.0, bounds=(3.0, 400.0), softbounds=(3.0, 100.0), step=1.0,
+        label="Shortest roughness wavelength [mm]",
+        doc="Bands of shorter wavelength are left out. The contact patch of a real wheel, about "
+            "10–15 mm long, smooths out the shorter ones; the spectrum runs from 3 mm to 400 mm.")
+    corrugation = param.Selector(
+        default=OFF, objects=CORRUGATION, label="Rail corrugation",
+        doc="A regular wave worn into the rail head: off, along the whole track (periodic), or over a "
+            "stretch of it (isolated).")
+    corrugation_wavelength_mm = param.Number(
+        default=50.0, bounds=(5.0, 2000.0), softbounds=(10.0, 300.0), step=1.0,
+        label="Corrugation wavelength [mm]",
+        doc="Distance from one crest to the next; typical 30–80 mm (short pitch, on straight fast lines) "
+            "to 150–300 mm (long pitch, on curves). The train hears it at speed ÷ wavelength.")
+    corrugation_depth_um = param.Number(
+        default=20.0, bounds=(0.1, 5000.0), softbounds=(1.0, 200.0), step=1.0,
+        label="Corrugation depth [µm]",
+        doc="Depth from crest to trough; typical 10–100 µm (0.01–0.1 mm). Deeper than about 50 µm it "
+            "is heard as a roar and usually ground away.")
+    corrugation_length_m = param.Number(
+        default=5.0, bounds=(0.01, 10_000.0), softbounds=(0.5, 30.0), step=0.5,
+        label="Corrugated stretch [m]",
+        doc="Length of an isolated corrugated stretch, rounded to whole waves; typical a few metres.")
+    corrugation_position_m = param.Number(
+        default=_DEFAULTS["corrugation_position_m"], bounds=(0.0, 10_000.0), softbounds=(0.0, 200.0),
+        step=0.5, label="Corrugated stretch centre [m]",
+        doc="Where the middle of an isolated corrugated stretch is, from the start of the track section.")
     defect = param.Selector(default="none", objects=DEFECTS, label="Discrete defect",
                             doc="A dipped rail joint or a flat spot on one wheel, added to the random "
                                 "profile.")
@@ -358,6 +417,12 @@ class SimulationControls(param.Parameterized):
                             label="Rail modes",
                             doc="How many bending shapes describe the rail; the track preset gives "
                                 "two per sleeper bay. More is more accurate and slower.")
+    filter_Hz = param.Number(
+        default=500.0, bounds=(1.0, 100_000.0), softbounds=(100.0, 5000.0), step=50.0,
+        label="Acceleration filter [Hz]",
+        doc="The rail, sleeper and wheel accelerations are low-pass filtered at this frequency, as a "
+            "measuring chain is; typical 500 Hz for track dynamics, 2000–5000 Hz to see the pinned–pinned "
+            "resonance near 1 kHz. It must stay below half the sampling rate (5000 Hz at 100 µs).")
     initial = param.Selector(default="static", objects=["static", "rest"], label="Initial state",
                              doc="'static': start with the train resting on the deflected track; "
                                  "'rest': start undeformed, as the paper did (a start-up transient).")
@@ -407,6 +472,7 @@ class SimulationControls(param.Parameterized):
         values = {k: v for k, v in _preset_display_values(self.track).items() if k not in skip}
         length = presets.track(self.track).length
         self.param.joint_position_m.softbounds = (0.0, float(length))
+        self.param.corrugation_position_m.softbounds = (0.0, float(length))
         changed = [(k, getattr(self, k), v) for k, v in values.items() if getattr(self, k) != v]
         self.param.update(values)
         if report and changed:
@@ -469,6 +535,12 @@ def describe_settings(settings: dict) -> str:
     irr = "smooth rail" if settings["spectrum"] == NO_IRREGULARITY else (
         f"{_family_label(settings['spectrum'])} {settings['spectrum_class']}".strip()
         + f", seed {settings['seed']}")
+    if settings.get("roughness", OFF) != OFF:
+        level = settings["roughness_level_dB"]
+        irr += f" + roughness ISO 3095{f' {level:+g} dB' if level else ''}"
+    if settings.get("corrugation", OFF) != OFF:
+        irr += (f" + {settings['corrugation']} corrugation {settings['corrugation_wavelength_mm']:g} mm, "
+                f"{settings['corrugation_depth_um']:g} µm")
     if settings["defect"] == "dipped joint":
         irr += f" + dipped joint {settings['joint_depth_mm']:g} mm"
     elif settings["defect"] == "wheel flat":
@@ -503,6 +575,57 @@ def _train_and_track(s: dict):
     return train, track
 
 
+def _on_track(what: str, position: float, track) -> float:
+    if not 0.0 <= position <= track.length:
+        raise ValueError(f"{what} must lie on the track, from 0 to {track.length:g} m, got {position:g} m")
+    return float(position)
+
+
+def _irregularity(s: dict, track, vehicle, n_wheels: int):
+    """The irregularity of the settings: random profile + roughness + corrugation + a defect (or None)."""
+    parts = []
+    spectrum = _spectrum_name(s["spectrum"], s["spectrum_class"])
+    if spectrum is not None:
+        parts.append(rv_irregularity.RandomProfile(spectrum=spectrum, seed=int(s["seed"])))
+    if s["roughness"] != OFF:
+        with _context("Short-wave roughness"):
+            parts.append(rv_irregularity.RoughnessProfile(
+                rail=s["roughness"], seed=int(s["seed"]), level_offset=float(s["roughness_level_dB"]),
+                wavelength_min=float(s["roughness_shortest_mm"]) * MM))
+    if s["corrugation"] != OFF:
+        isolated = s["corrugation"] == "isolated"
+        depth_limit_um = rv_irregularity.DIP_MAX_SLOPE * s["corrugation_wavelength_mm"] * MM / math.pi * UM_PER_M
+        if s["corrugation_depth_um"] > depth_limit_um:
+            raise ValueError(f"Corrugation depth: {s['corrugation_depth_um']:g} µm is too deep for a "
+                             f"{s['corrugation_wavelength_mm']:g} mm wavelength; allowed up to {depth_limit_um:.4g} µm")
+        position = _on_track("Corrugated stretch centre", s["corrugation_position_m"], track) if isolated else None
+        with _context("Corrugation"):
+            parts.append(rv_irregularity.Corrugation(
+                wavelength=s["corrugation_wavelength_mm"] * MM, depth=s["corrugation_depth_um"] / UM_PER_M,
+                length=float(s["corrugation_length_m"]) if isolated else None, position=position))
+    if s["defect"] == "dipped joint":
+        position = _on_track("Joint position", s["joint_position_m"], track)
+        with _context("Dipped joint"):
+            parts.append(rv_irregularity.DippedJoint(
+                depth=s["joint_depth_mm"] * MM, length=float(s["joint_length_m"]), position=position))
+    elif s["defect"] == "wheel flat":
+        if not 1 <= s["flat_wheel"] <= n_wheels:
+            raise ValueError(f"Wheel with the flat must be from 1 to {n_wheels} (the train has "
+                             f"{n_wheels} wheels), got {s['flat_wheel']}")
+        limit_mm = (s["flat_length_mm"] * MM) ** 2 / (16.0 * vehicle.wheel_radius) / MM
+        if s["flat_depth_mm"] > limit_mm:
+            raise ValueError(f"Wheel flat depth: {s['flat_depth_mm']:g} mm is deeper than a flat of "
+                             f"{s['flat_length_mm']:g} mm can be on this wheel; allowed up to {limit_mm:.3g} mm")
+        with _context("Wheel flat"):
+            parts.append(rv_irregularity.WheelFlat(
+                depth=s["flat_depth_mm"] * MM, length=s["flat_length_mm"] * MM,
+                wheel=int(s["flat_wheel"]) - 1, wheel_radius=vehicle.wheel_radius))
+    irregularity = None
+    for part in parts:
+        irregularity = part if irregularity is None else irregularity + part
+    return irregularity
+
+
 def build_inputs(settings: dict, budget: RunBudget | None = None) -> SimulationInputs:
     """Convert display-unit settings to SI, build the railviz objects and check the budget.
 
@@ -522,39 +645,17 @@ def build_inputs(settings: dict, budget: RunBudget | None = None) -> SimulationI
         raise ValueError(f"Time step: {s['dt_us']:g} µs is too large for this train and track; "
                          f"allowed up to {math.floor(dt_max / US):g} µs")
 
-    parts = []
-    spectrum = _spectrum_name(s["spectrum"], s["spectrum_class"])
-    if spectrum is not None:
-        parts.append(rv_irregularity.RandomProfile(spectrum=spectrum, seed=int(s["seed"])))
-    if s["defect"] == "dipped joint":
-        if not 0.0 <= s["joint_position_m"] <= track.length:
-            raise ValueError(f"Joint position must lie on the track, from 0 to {track.length:g} m, "
-                             f"got {s['joint_position_m']:g} m")
-        with _context("Dipped joint"):
-            parts.append(rv_irregularity.DippedJoint(
-                depth=s["joint_depth_mm"] * MM, length=float(s["joint_length_m"]),
-                position=float(s["joint_position_m"])))
-    elif s["defect"] == "wheel flat":
-        if not 1 <= s["flat_wheel"] <= n_wheels:
-            raise ValueError(f"Wheel with the flat must be from 1 to {n_wheels} (the train has "
-                             f"{n_wheels} wheels), got {s['flat_wheel']}")
-        limit_mm = (s["flat_length_mm"] * MM) ** 2 / (16.0 * vehicle.wheel_radius) / MM
-        if s["flat_depth_mm"] > limit_mm:
-            raise ValueError(f"Wheel flat depth: {s['flat_depth_mm']:g} mm is deeper than a flat of "
-                             f"{s['flat_length_mm']:g} mm can be on this wheel; allowed up to {limit_mm:.3g} mm")
-        with _context("Wheel flat"):
-            parts.append(rv_irregularity.WheelFlat(
-                depth=s["flat_depth_mm"] * MM, length=s["flat_length_mm"] * MM,
-                wheel=int(s["flat_wheel"]) - 1, wheel_radius=vehicle.wheel_radius))
-    irregularity = None
-    for part in parts:
-        irregularity = part if irregularity is None else irregularity + part
-
+    irregularity = _irregularity(s, track, vehicle, n_wheels)
     speed = float(s["speed_kmh"]) / 3.6  # [m/s]
     with _context("Speed"):
         _, steps, _ = run_layout(train, track, speed, dt)
+    nyquist = 0.5 / dt
+    if not float(s["filter_Hz"]) < nyquist:
+        raise ValueError(f"Acceleration filter: {s['filter_Hz']:g} Hz is too high for a {s['dt_us']:g} µs time "
+                         f"step; allowed below {nyquist:g} Hz (half the sampling rate)")
     inputs = SimulationInputs(train=train, track=track, speed=speed, irregularity=irregularity,
-                              options={"dt": dt, "initial": s["initial"]}, steps=int(steps))
+                              options={"dt": dt, "initial": s["initial"], "filter_cutoff": float(s["filter_Hz"])},
+                              steps=int(steps))
     if budget is not None:
         budget.check(inputs)
     return inputs
@@ -605,6 +706,25 @@ def run_settings(settings: dict, callback=None, budget: RunBudget | None = None)
         return RunOutcome(settings=dict(settings), result=result, elapsed=time.perf_counter() - start,
                           label=label)
     return RunOutcome(settings=dict(settings), error=error, elapsed=time.perf_counter() - start, label=label)
+
+
+# --- what the run cannot resolve ------------------------------------------------------------------
+_DT_IS = re.compile(r"\bdt = ([-+0-9.eE]+) s")
+_DT_AT_MOST = re.compile(r"\buse dt <= ([-+0-9.eE]+) s")
+
+
+def resolution_notes(result) -> list[str]:
+    """What the time step, the rail modes or the filter of a run cannot resolve of its
+    irregularity's band (``Result.description["resolution"]``), in the controls' units (µs)."""
+    notes = []
+    for note in (result.description or {}).get("resolution", ()):
+        note = _DT_AT_MOST.sub(lambda m: f"use a time step of at most {math.floor(float(m.group(1)) / US):g} µs",
+                               note)
+        note = _DT_IS.sub(lambda m: f"a time step of {float(m.group(1)) / US:g} µs", note)
+        note = note.replace("raise the filter", "raise the acceleration filter (Advanced)").replace(
+            "use more rail modes", "use more rail modes (Advanced)")
+        notes.append(note[:1].upper() + note[1:] + ("" if note.endswith(".") else "."))
+    return notes
 
 
 # --- key numbers ----------------------------------------------------------------------------------

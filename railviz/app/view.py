@@ -25,8 +25,8 @@ from railviz.app import export, worker
 from railviz.app.plots import MAX_PINS, X_AXES, FigureSet, Style, figure_data, png_of
 from railviz.app.scenarios import SCENARIOS, scenario_names
 from railviz.app.state import (
-    DEFAULT_BUDGET, NO_IRREGULARITY, SIMULATION_PARAMETERS, RunOutcome, SimulationControls,
-    describe_settings, summarize, unused_parameters,
+    DEFAULT_BUDGET, NO_IRREGULARITY, OFF, SIMULATION_PARAMETERS, RunOutcome, SimulationControls,
+    describe_settings, resolution_notes, summarize, unused_parameters,
 )
 from railviz.app.receptance import ReceptanceView
 from railviz.app.sweep import SweepView
@@ -90,6 +90,24 @@ def pins_table(runs: list[RunOutcome]) -> pd.DataFrame:
             row[f"{key} [{unit}]" if unit != "-" else key] = round(value, 4)
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+class _Fields(dict):
+    """The sidebar's fields, each built when first asked for (hidden groups cost nothing)."""
+
+    CLASSES = {"speed_kmh": "rv-speed", "vehicle": "rv-vehicle", "n_vehicles": "rv-n-vehicles", "dt_us": "rv-dt"}
+
+    def __init__(self, controls):
+        super().__init__()
+        self._controls = controls
+
+    def __missing__(self, name):
+        field = self[name] = Field(self._controls, name, self.CLASSES.get(name))
+        return field
+
+
+#: Larger fonts of the sidebar in presentation mode: Bokeh's widgets read --bokeh-font-size.
+PRESENTATION_CSS = ":host { --bokeh-font-size: 17px; font-size: 17px; }"
 
 
 class SimulationView(pn.viewable.Viewer):
@@ -200,6 +218,9 @@ class SimulationView(pn.viewable.Viewer):
                 for download in self._downloads:
                     download.disabled = False
                 self._csv_download.filename = export.file_stem(outcome.settings) + ".csv"
+                notes = resolution_notes(outcome.result)
+                self._resolution.object = "<br>".join(html.escape(n) for n in notes)
+                self._resolution.visible = bool(notes)
                 self.error = ""
                 solver = outcome.result.report.wall_time
                 self.status = (f"Updated: solver {solver:.2f} s, drawing {time.perf_counter() - start:.2f} s "
@@ -315,14 +336,14 @@ class SimulationView(pn.viewable.Viewer):
 
     # -- layout ----------------------------------------------------------------------------------
     def _build_widgets(self):
-        classes = {"speed_kmh": "rv-speed", "vehicle": "rv-vehicle", "n_vehicles": "rv-n-vehicles",
-                   "dt_us": "rv-dt"}
-        self._fields = {name: Field(self.controls, name, classes.get(name)) for name in SIMULATION_PARAMETERS}
+        self._fields = _Fields(self.controls)
         self._summary = pn.pane.HTML(summary_html(None), sizing_mode="stretch_width", css_classes=["rv-summary-pane"])
         self._error = pn.pane.Alert("", alert_type="danger", visible=False, css_classes=["rv-error"],
                                     sizing_mode="stretch_width")
         self._notice = pn.pane.Alert("", alert_type="info", visible=False, css_classes=["rv-notice"],
                                      sizing_mode="stretch_width")
+        self._resolution = pn.pane.Alert("", alert_type="warning", visible=False, css_classes=["rv-resolution"],
+                                         sizing_mode="stretch_width")
         self._status = pn.pane.HTML("", css_classes=["rv-status"], sizing_mode="stretch_width",
                                     styles={"font-size": "0.85em"})
         self._spinner = pn.indicators.LoadingSpinner(value=False, size=24, width=24, height=24,
@@ -355,25 +376,58 @@ class SimulationView(pn.viewable.Viewer):
         self._status.object = (f"<div class='rv-status-text' data-busy='{int(self.busy)}'>"
                                f"{html.escape(self.status)}</div>")
 
+    def _group(self, names, shown=True, **kw):
+        """A column of fields, built the first time it is shown."""
+        column = pn.Column(margin=0, sizing_mode="stretch_width", visible=shown, **kw)
+
+        def fill(*_):
+            if column.visible and not column.objects:
+                column.objects = [self._fields[n] for n in names]
+
+        fill()
+        column.param.watch(fill, "visible")
+        return column
+
+    def _advanced_card(self, budget):
+        card = pn.Card(title="Advanced", collapsed=True, sizing_mode="stretch_width", css_classes=["rv-advanced"])
+
+        def fill(*_):  # built when first opened
+            if not card.collapsed and not card.objects:
+                card.objects = [self._fields["dt_us"], self._dt_note, self._fields["n_modes"],
+                                self._fields["filter_Hz"], self._fields["initial"],
+                                pn.pane.Markdown(budget.describe(), styles={"font-size": "0.85em"},
+                                                 css_classes=["rv-budget"])]
+
+        card.param.watch(fill, "collapsed")
+        return card
+
     def controls_panel(self):
         """The sidebar: scenario menu and every control, grouped."""
         f = self._fields
+        c = self.controls
         reset = button("Reset to preset", sizing_mode="stretch_width",
                        description="Put back the track preset's fastener, ground, mode and joint values.")
-        reset.on_click(lambda event: self.controls.reset())
-        joint = pn.Column(f["joint_depth_mm"], f["joint_length_m"], f["joint_position_m"], margin=0)
-        flat = pn.Column(f["flat_depth_mm"], f["flat_length_mm"], f["flat_wheel"], margin=0)
-        random_part = pn.Column(f["spectrum_class"], f["seed"], margin=0)
+        reset.on_click(lambda event: c.reset())
+        random_part = self._group(["spectrum_class"], c.spectrum != NO_IRREGULARITY)
+        seed = self._group(["seed"], c.spectrum != NO_IRREGULARITY or c.roughness != OFF)
+        roughness = self._group(["roughness_level_dB", "roughness_shortest_mm"], c.roughness != OFF)
+        corrugation = self._group(["corrugation_wavelength_mm", "corrugation_depth_um"], c.corrugation != OFF)
+        stretch = self._group(["corrugation_length_m", "corrugation_position_m"], c.corrugation == "isolated")
+        joint = self._group(["joint_depth_mm", "joint_length_m", "joint_position_m"], c.defect == "dipped joint")
+        flat = self._group(["flat_depth_mm", "flat_length_mm", "flat_wheel"], c.defect == "wheel flat")
 
         def visibility(*_):
-            joint.visible = self.controls.defect == "dipped joint"
-            flat.visible = self.controls.defect == "wheel flat"
-            random_part.visible = self.controls.spectrum != NO_IRREGULARITY
+            joint.visible = c.defect == "dipped joint"
+            flat.visible = c.defect == "wheel flat"
+            random_part.visible = c.spectrum != NO_IRREGULARITY
+            seed.visible = c.spectrum != NO_IRREGULARITY or c.roughness != OFF
+            roughness.visible = c.roughness != OFF
+            corrugation.visible = c.corrugation != OFF
+            stretch.visible = c.corrugation == "isolated"
 
-        visibility()
-        self.controls.param.watch(visibility, ["defect", "spectrum"])
+        c.param.watch(visibility, ["defect", "spectrum", "roughness", "corrugation"])
         budget = getattr(self.pool, "budget", DEFAULT_BUDGET)
-        return pn.Column(
+        self._sidebar = pn.Column(
             pn.Row(self._spinner, self._status, sizing_mode="stretch_width"),
             pn.widgets.Select.from_param(self.param.scenario, sizing_mode="stretch_width", css_classes=["rv-scenario"]),
             "#### Vehicle and track",
@@ -382,23 +436,44 @@ class SimulationView(pn.viewable.Viewer):
             f["rail_pad_stiffness_MN_m"], f["rail_pad_damping_kNs_m"],
             f["subgrade_stiffness_MN_m"], f["subgrade_damping_kNs_m"], reset,
             "#### Track condition",
-            f["spectrum"], random_part, f["defect"], joint, flat,
-            pn.Card(f["dt_us"], self._dt_note, f["n_modes"], f["initial"],
-                    pn.pane.Markdown(budget.describe(), styles={"font-size": "0.85em"}, css_classes=["rv-budget"]),
-                    title="Advanced", collapsed=True, sizing_mode="stretch_width"),
+            f["spectrum"], random_part, seed,
+            f["roughness"], roughness, f["corrugation"], corrugation, stretch,
+            f["defect"], joint, flat,
+            self._advanced_card(budget),
             "#### Display",
             pn.widgets.RadioButtonGroup.from_param(self.param.x_axis, sizing_mode="stretch_width"),
             pn.widgets.Checkbox.from_param(self.param.presentation, css_classes=["rv-presentation"]),
             pn.widgets.Checkbox.from_param(self.param.legends),
-            sizing_mode="stretch_width",
+            sizing_mode="stretch_width", css_classes=["rv-sidebar"],
+            stylesheets=[PRESENTATION_CSS] if self.presentation else [],
         )
+        return self._sidebar
+
+    @param.depends("presentation", watch=True)
+    def _sidebar_fonts(self):
+        sidebar = getattr(self, "_sidebar", None)
+        if sidebar is not None:
+            sidebar.stylesheets = [PRESENTATION_CSS] if self.presentation else []
+
+    def show_cached(self) -> bool:
+        """Show the pool's finished run of the current settings at once, if it has one (the
+        first page then arrives with its plots); False if it has none."""
+        cached = getattr(self.pool, "cached", None)
+        outcome = cached(self.controls.settings()) if cached is not None else None
+        if outcome is None:
+            return False
+        with self._lock:
+            self._generation += 1
+            generation = self._generation
+        self._apply(generation, outcome, figure_data(outcome, self.pins, X_AXES[self.x_axis]))
+        return True
 
     def results_panel(self):
         """The main area: messages, key numbers, figures (a responsive grid) and downloads."""
         grid = pn.FlexBox(*self.figures.panes.values(), flex_wrap="wrap", sizing_mode="stretch_width",
                           css_classes=["rv-plots"])
         return pn.Column(
-            self._error, self._notice, self._summary,
+            self._error, self._notice, self._resolution, self._summary,
             pn.FlexBox(*self._pin_buttons(), *self._downloads, flex_wrap="wrap", sizing_mode="stretch_width"),
             grid, sizing_mode="stretch_width")
 

@@ -9,6 +9,11 @@ from __future__ import annotations
 
 import time
 
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+import railviz
+
 from railviz.app.state import (
     DEFAULT_BUDGET, RunBudget, RunCancelled, RunOutcome, RunTimedOut, SIMULATION_PARAMETERS, SimulationControls,
     build_inputs, peaks, run_settings,
@@ -57,29 +62,35 @@ def peak_job(slot: int | None, settings: dict, budget: RunBudget = DEFAULT_BUDGE
 
 
 def warm_up() -> RunOutcome:
-    """Load the compiled kernels (numba's cache) by running the default case; returns it."""
+    """Load the compiled kernels (numba's cache) by running the default case, and the
+    receptance code by a small receptance; returns the default case's outcome."""
     settings = {name: getattr(SimulationControls(), name) for name in SIMULATION_PARAMETERS}
-    return run_job(None, settings)
+    outcome = run_job(None, settings)
+    receptance_job(None, dict(settings, position="midspan", fmin_Hz=20.0, fmax_Hz=3000.0, points=20))
+    return outcome
 
 
 def receptance_job(slot: int | None, settings: dict, budget: RunBudget = DEFAULT_BUDGET):
     """Point receptance (Euler and Timoshenko rail), named resonances and decay rate of the
     track in ``settings``; a dict of plain arrays, or an error message."""
-    import numpy as np
-
-    import railviz
-
     try:
-        track = build_inputs(settings).track
-        frequency = np.geomspace(settings["fmin_Hz"], settings["fmax_Hz"], int(settings["points"]))
-        out = {"frequency": frequency, "track": track.name, "curves": {}, "resonances": {}}
-        for model in ("euler", "timoshenko"):
-            r = railviz.receptance(track, frequency, settings["position"], rail_model=model)
-            out["curves"][model] = (r.magnitude, np.degrees(r.phase))
-            out["resonances"][model] = railviz.resonances(track, rail_model=model)
-        decay = railviz.decay_rate(track, fmin=max(100.0, settings["fmin_Hz"]),
-                                   fmax=min(5000.0, settings["fmax_Hz"]), points_per_band=3)
-        out["decay"] = (decay.band_centre, decay.decay_rate, decay.lower_limit)
-        return out
+        # One BLAS thread: these small dense products are several times slower on many threads
+        # (and each worker shares the machine with the others).
+        with threadpool_limits(limits=1, user_api="blas"):
+            return _receptance(settings)
     except ValueError as exc:
         return f"Invalid input: {exc}"
+
+
+def _receptance(settings: dict) -> dict:
+    track = build_inputs(settings).track
+    frequency = np.geomspace(settings["fmin_Hz"], settings["fmax_Hz"], int(settings["points"]))
+    out = {"frequency": frequency, "track": track.name, "curves": {}, "resonances": {}}
+    for model in ("euler", "timoshenko"):
+        r = railviz.receptance(track, frequency, settings["position"], rail_model=model)
+        out["curves"][model] = (r.magnitude, np.degrees(r.phase))
+        out["resonances"][model] = railviz.resonances(track, rail_model=model)
+    decay = railviz.decay_rate(track, fmin=max(100.0, settings["fmin_Hz"]),
+                               fmax=min(5000.0, settings["fmax_Hz"]), points_per_band=3)
+    out["decay"] = (decay.band_centre, decay.decay_rate, decay.lower_limit)
+    return out
