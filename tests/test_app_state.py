@@ -149,6 +149,47 @@ def test_wheel_flat_messages_in_millimetres_with_the_hand_worked_limit():
     assert "from 0 to 64.35 m" in outcome.error
 
 
+def test_roughness_and_corrugation_controls_go_to_the_model_in_si_units():
+    c = SimulationControls(roughness="iso3095", roughness_level_dB=6.0, roughness_shortest_mm=12.5,
+                           corrugation="isolated", corrugation_wavelength_mm=50.0, corrugation_depth_um=40.0,
+                           corrugation_length_m=3.0, corrugation_position_m=20.0)
+    parts = c.build().irregularity.components
+    assert [type(p) for p in parts] == [rv_irregularity.RandomProfile, rv_irregularity.RoughnessProfile,
+                                        rv_irregularity.Corrugation]
+    assert parts[1] == rv_irregularity.RoughnessProfile(rail="iso3095", seed=1, level_offset=6.0,
+                                                        wavelength_min=0.0125)
+    assert parts[2] == rv_irregularity.Corrugation(wavelength=0.05, depth=40e-6, length=3.0, position=20.0)
+    assert parts[2].n_waves == 60  # 3 m of 50 mm waves
+    # off by default, and their values then run nothing new
+    assert SimulationControls().build().irregularity == rv_irregularity.RandomProfile(spectrum="fra6", seed=1)
+    unused = state.unused_parameters(SimulationControls().settings())
+    assert {"roughness_level_dB", "corrugation_depth_um", "corrugation_position_m"} <= unused
+    periodic = state.unused_parameters(SimulationControls(corrugation="periodic").settings())
+    assert "corrugation_depth_um" not in periodic and "corrugation_length_m" in periodic
+
+
+def test_corrugation_and_filter_messages_in_the_controls_units():
+    # the largest slope pi d / lambda is 0.2: for 50 mm waves at most 0.2 * 50 mm / pi = 3183 um deep
+    outcome = run_settings(SimulationControls(corrugation="periodic", corrugation_depth_um=4000.0).settings())
+    assert outcome.error == ("Invalid input: Corrugation depth: 4000 µm is too deep for a 50 mm wavelength; "
+                             "allowed up to 3183 µm")
+    outcome = run_settings(SimulationControls(filter_Hz=6000.0).settings())
+    assert "6000 Hz is too high for a 100 µs time step; allowed below 5000 Hz" in outcome.error
+    assert SimulationControls().try_set("roughness_level_dB", "99") == (
+        "Roughness above the limit: 99 dB refused; allowed from -40 to 40 dB.")
+
+
+def test_resolution_notes_speak_microseconds():
+    class Fake:
+        description = {"resolution": (
+            "the shortest wavelength of the irregularity, 8.91 mm, excites 3117 Hz at 100 km/h: dt = 0.0001 s "
+            "gives 3.2 steps per period (needs 10); use dt <= 3.21e-05 s or leave the shorter wavelengths out",)}
+
+    (note,) = state.resolution_notes(Fake())
+    assert "a time step of 100 µs gives 3.2 steps" in note and "at most 32 µs" in note
+    assert note.startswith("The shortest wavelength") and " s " not in note
+
+
 def test_wheel_numbering_is_one_based_in_the_app_and_zero_based_in_python():
     c = SimulationControls(defect="wheel flat", flat_wheel=2)
     flat = c.build().irregularity.components[1]
@@ -230,7 +271,14 @@ def test_figures_update_in_place_when_only_the_data_changes(default_outcome):
     source = figures._sources["rail_acceleration"][0]  # noqa: SLF001 - the test looks inside
     assert source.data["time"][-1] == pytest.approx(faster.result.time[-1])
     assert np.max(source.data["y"]) == pytest.approx(np.max(faster.result.rail_acceleration))
-    assert figures.rebuilds == 1
+    assert figures.rebuilds == len(plots.PLOT_NAMES)  # each figure built once
+    # two cars: only the contact forces gain curves (8 wheels); the other figures keep theirs
+    train = run_settings(dict(faster.settings, n_vehicles=2))
+    assert figures.show(plots.figure_data(train), style) is False
+    assert figures.rebuilds == len(plots.PLOT_NAMES) + 1
+    assert len(figures._sources["contact_force"]) == 8  # noqa: SLF001
+    assert figures._sources["rail_acceleration"][0] is source  # noqa: SLF001 - kept, new data
+    assert source.data["time"][-1] == pytest.approx(train.result.time[-1])
     assert figures.show(plots.figure_data(faster, [default_outcome]), style) is False  # a pin: new curves
     assert figures.show(plots.figure_data(faster, [default_outcome]), plots.Style(presentation=True)) is False
     fig = figures.panes["contact_force"].object
@@ -245,7 +293,9 @@ def test_png_export_has_the_figures(default_outcome):
 
 # --- export -------------------------------------------------------------------------------------
 def test_python_script_reproduces_the_run(tmp_path):
-    c = SimulationControls(speed_kmh=110.0, rail_pad_stiffness_MN_m=150.0, defect="wheel flat", flat_wheel=3)
+    c = SimulationControls(speed_kmh=110.0, rail_pad_stiffness_MN_m=150.0, defect="wheel flat", flat_wheel=3,
+                           roughness="iso3095", roughness_level_dB=-5.0, corrugation="isolated",
+                           corrugation_wavelength_mm=60.0, filter_Hz=800.0)
     outcome = run_settings(c.settings())
     script = tmp_path / "case.py"
     script.write_text(export.python_script(c.settings()))
@@ -256,15 +306,17 @@ def test_python_script_reproduces_the_run(tmp_path):
 
 
 def test_study_toml_defines_the_same_case():
-    c = SimulationControls(n_vehicles=2, subgrade_stiffness_MN_m=40.0, defect="dipped joint")
+    c = SimulationControls(n_vehicles=2, subgrade_stiffness_MN_m=40.0, defect="dipped joint",
+                           corrugation="periodic", filter_Hz=1000.0)
     inputs = c.build()
     study = studies.study_from_toml(export.study_toml(c.settings()))
     case = study.cases[0]
     assert case.resolved_track() == inputs.track
     assert case.n_vehicles == 2 and case.dt == inputs.options["dt"] and case.speed == inputs.speed
+    assert case.filter_cutoff == 1000.0
     built = case.build_irregularity()
     assert [type(p) for p in built.components] == [type(p) for p in inputs.irregularity.components]
-    assert built.components[1] == inputs.irregularity.components[1]
+    assert built.components[1:] == inputs.irregularity.components[1:]
 
 
 # --- the session view ---------------------------------------------------------------------------
@@ -334,6 +386,22 @@ def test_a_comparison_scenario_sets_the_controls_and_pins_its_partner(view):
     now, rigid = summarize(view.shown), summarize(view.pins[0])
     assert now["Peak rail–sleeper force"][0] < rigid["Peak rail–sleeper force"][0]
     assert now["Peak rail displacement"][0] > rigid["Peak rail displacement"][0]
+
+
+def test_the_corrugation_scenario_shows_the_pinned_pinned_peak():
+    scenario = SCENARIOS["Corrugation at 100 km/h: the pinned–pinned peak"]
+    c = SimulationControls()
+    c.param.update(**scenario.settings)
+    outcome = run_settings(c.settings())
+    r = outcome.result
+    f, psd = plots.acceleration_psd(r.time, r.rail_acceleration, r.filter_cutoff)
+    pinned_pinned = railviz.resonances(presets.track("alcamo-marsala"))["pinned_pinned"]
+    # excited at speed / wavelength, about the pinned-pinned frequency, and resolved (no note)
+    assert 27.0e-3 * pinned_pinned * 3.6 == pytest.approx(100.0, rel=0.02)
+    assert f[np.argmax(psd)] == pytest.approx(pinned_pinned, rel=0.05)
+    assert state.resolution_notes(r) == []
+    smooth = run_settings(SimulationControls(speed_kmh=100.0).settings()).result
+    assert np.max(np.abs(r.rail_acceleration)) > 100 * np.max(np.abs(smooth.rail_acceleration))
 
 
 def test_url_values_are_restored_track_first():

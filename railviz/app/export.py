@@ -12,8 +12,8 @@ import re
 
 from railviz import presets
 from railviz import studies
-from railviz.app.state import MM, NO_IRREGULARITY, TRACK_PARAMETERS, _spectrum_name, build_inputs, \
-    describe_settings
+from railviz.app.state import MM, NO_IRREGULARITY, OFF, TRACK_PARAMETERS, UM_PER_M, _spectrum_name, \
+    build_inputs, describe_settings
 
 __all__ = ["case_of", "study_toml", "python_script", "file_stem"]
 
@@ -24,6 +24,7 @@ def case_of(settings: dict) -> studies.Case:
     return studies.Case.from_kmh(settings["vehicle"], inputs.track, float(settings["speed_kmh"]),
                                  inputs.irregularity, n_vehicles=int(settings["n_vehicles"]),
                                  dt=inputs.options["dt"], initial=settings["initial"],
+                                 filter_cutoff=inputs.options["filter_cutoff"],
                                  labels={"dashboard": describe_settings(settings)})
 
 
@@ -53,7 +54,7 @@ def python_script(settings: dict) -> str:
         f'"""{describe_settings(s)} (exported from the railviz dashboard)."""',
         "import railviz",
         "from railviz import presets",
-        "from railviz.irregularity import DippedJoint, RandomProfile, WheelFlat",
+        "from railviz.irregularity import Corrugation, DippedJoint, RandomProfile, RoughnessProfile, WheelFlat",
         "",
         f"vehicle = presets.vehicle({s['vehicle']!r})",
         f"train = railviz.Train.of(vehicle, {int(s['n_vehicles'])})",
@@ -65,6 +66,15 @@ def python_script(settings: dict) -> str:
     spectrum = _spectrum_name(s["spectrum"], s["spectrum_class"]) if s["spectrum"] != NO_IRREGULARITY else None
     if spectrum is not None:
         parts.append(f"RandomProfile({spectrum!r}, seed={int(s['seed'])})")
+    if s["roughness"] != OFF:
+        parts.append(f"RoughnessProfile(rail={s['roughness']!r}, seed={int(s['seed'])}, "
+                     f"level_offset={_float(s['roughness_level_dB'])}, "
+                     f"wavelength_min={_float(s['roughness_shortest_mm'] * MM)})")
+    if s["corrugation"] != OFF:
+        where = (f", length={_float(s['corrugation_length_m'])}, position={_float(s['corrugation_position_m'])}"
+                 if s["corrugation"] == "isolated" else "")
+        parts.append(f"Corrugation(wavelength={_float(s['corrugation_wavelength_mm'] * MM)}, "
+                     f"depth={_float(s['corrugation_depth_um'] / UM_PER_M)}{where})")
     if s["defect"] == "dipped joint":
         parts.append(f"DippedJoint(depth={_float(s['joint_depth_mm'] * MM)}, length={_float(s['joint_length_m'])}, "
                      f"position={_float(s['joint_position_m'])})")
@@ -80,7 +90,8 @@ def python_script(settings: dict) -> str:
     lines += [
         f"result = railviz.simulate(train, track, speed={_float(s['speed_kmh'])} / 3.6, "
         f"irregularity=irregularity,",
-        f"                          dt={_float(inputs.options['dt'])}, initial={s['initial']!r})",
+        f"                          dt={_float(inputs.options['dt'])}, initial={s['initial']!r}, "
+        f"filter_cutoff={_float(inputs.options['filter_cutoff'])})",
         "for name, value in result.maxima().items():",
         "    print(f\"{name:28s} {value:.6g}\")",
         "",

@@ -207,11 +207,6 @@ def figure_data(current: RunOutcome, pins=(), x_axis: str = "time") -> dict[str,
     return data
 
 
-def signature(data: dict[str, FigureData]) -> tuple:
-    """Two data sets with the same signature can be shown one after the other in place."""
-    return tuple((name, data[name].signature()) for name in PLOT_NAMES)
-
-
 # --- Bokeh figures ---------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Style:
@@ -278,46 +273,58 @@ def _figure(name: str, fig: FigureData, style: Style, x_range):
 class FigureSet:
     """The live figures of one session: one Panel pane per figure, updated in place.
 
-    A data set with the same series as the one on display goes into the figures' data sources
-    (``ColumnDataSource.data``), so the browser keeps its figures and redraws only the lines;
-    the axes follow the data (``DataRange1d``). Otherwise the figures are built anew and the
-    panes' objects replaced. The time histories share one x-axis range: zooming one zooms all.
+    A figure whose series are the same as on display (same names, same style) gets the new
+    data in its data sources (``ColumnDataSource.data``), so the browser keeps it and redraws
+    only the lines; the axes follow the data (``DataRange1d``). Only a figure whose series
+    changed (another number of wheels, a pinned run, the x-axis) or whose style changed is
+    built anew, its pane's object replaced. The time histories share one x-axis range:
+    zooming one zooms all.
     """
 
     def __init__(self, pane_factory):
         self.panes = {name: pane_factory(name) for name in PLOT_NAMES}
         self._sources: dict = {}
         self._spans: dict = {}
-        self._signature = None
+        self._signatures: dict = {}
         self._style = None
+        self._shared = None
         self.rebuilds = 0  # figures built anew (in-place updates do not count)
 
     def fits(self, data: dict[str, FigureData], style: Style) -> bool:
-        """True if ``data`` can go into the figures on display (same series, same style)."""
-        return signature(data) == self._signature and style == self._style and bool(self._sources)
+        """True if all of ``data`` can go into the figures on display (same series, same style)."""
+        return style == self._style and all(self._fits(name, data[name]) for name in PLOT_NAMES)
+
+    def _fits(self, name: str, fig: FigureData) -> bool:
+        return name in self._sources and self._signatures.get(name) == fig.signature()
 
     def show(self, data: dict[str, FigureData], style: Style) -> bool:
-        """Show ``data``; True if it went in place into the data sources, False if rebuilt."""
-        sig = signature(data)
-        if self.fits(data, style):
-            for name in PLOT_NAMES:
-                fig = data[name]
+        """Show ``data``; True if it all went in place into the data sources, False if any
+        figure was built anew."""
+        from bokeh.models import DataRange1d
+
+        if style != self._style:
+            self._sources.clear()
+            self._style = style
+        time_axis = {data[name].xdim for name in PLOT_NAMES} & {TIME, FRONT}
+        if self._shared is None or self._shared_axis != time_axis:
+            self._shared, self._shared_axis = DataRange1d(), time_axis
+            self._sources.clear()  # every time history joins the new shared range
+        in_place = True
+        for name in PLOT_NAMES:
+            fig = data[name]
+            if self._fits(name, fig):
                 for source, s in zip(self._sources[name], fig.series):
                     source.data = _columns(fig, s)
                 for span, (value, _) in zip(self._spans[name], fig.hlines):
                     span.location = value
-            return True
-        from bokeh.models import DataRange1d
-
-        self._signature, self._style = sig, style
-        self.rebuilds += 1
-        shared = DataRange1d()
-        for name in PLOT_NAMES:
-            fig = data[name]
-            linked = shared if fig.xdim in (TIME, FRONT) else None
+                continue
+            in_place = False
+            self.rebuilds += 1
+            linked = self._shared if fig.xdim in (TIME, FRONT) else None
             p, self._sources[name], self._spans[name] = _figure(name, fig, style, linked)
+            self._signatures[name] = fig.signature()
             self.panes[name].object = p
-        return False
+        return in_place
 
 
 # --- static export (matplotlib) -------------------------------------------------------------------

@@ -61,6 +61,17 @@ SCENARIOS = {s.name: s for s in (
         "the rail–sleeper force and the sleeper acceleration: it filters what reaches the sleeper.",
         compare_with={"track": "uic60-rigid-sand"}),
     Scenario(
+        "Corrugation at 100 km/h: the pinned–pinned peak",
+        {"speed_kmh": 100.0, "corrugation": "periodic", "corrugation_wavelength_mm": 27.0,
+         "corrugation_depth_um": 20.0, "dt_us": 50.0, "filter_Hz": 2000.0},
+        "Rail corrugation 27 mm long and 20 µm deep along the whole track, at 100 km/h: the wheels "
+        "roll over about 1030 crests a second, the pinned–pinned frequency of this track (the rail "
+        "bending between sleepers as if pinned at each). Look at the spectra: the rail acceleration "
+        "peaks near 1 kHz, hundreds of times the acceleration of the long-wave irregularity alone, and "
+        "the contact force swings far about the static load. The time step is 50 µs and the "
+        "acceleration filter 2 kHz, so that the band is resolved. Change the speed or the wavelength "
+        "and the response falls as the excitation leaves the resonance."),
+    Scenario(
         "Train of 6 cars",
         {"n_vehicles": 6, "speed_kmh": 90.0},
         "Six ALn 688 cars coupled: 24 wheels (the legend lists them; click an entry to fade it). "

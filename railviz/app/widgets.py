@@ -32,7 +32,13 @@ def _label_kw(text: str) -> dict:
 
 
 class Field(pn.viewable.Viewer):
-    """One control: widget, tooltip and the message of a refused value."""
+    """One control: widget(s), tooltip and the message of a refused value.
+
+    A number is a slider with a number box beside it, kept in step on the server (no
+    JavaScript link between them: a page with many links is slow to build). ``widget`` is the
+    number box (or the menu of a choice), ``slider`` the slider (None for a choice or a plain
+    number box).
+    """
 
     def __init__(self, controls: param.Parameterized, name: str, css_class: str | None = None):
         super().__init__()
@@ -40,29 +46,35 @@ class Field(pn.viewable.Viewer):
         self.name_ = name
         p = controls.param[name]
         classes = [f"rv-field-{name}"] + ([css_class] if css_class else [])
-        kw = dict(sizing_mode="stretch_width", css_classes=classes, **_label_kw(p.label))
         value = getattr(controls, name)
+        self.slider = None
+        self._classes = classes
         if isinstance(p, param.Selector):
-            self.widget = pn.widgets.Select.from_param(p, **kw)
-        elif isinstance(p, param.Integer) and p.softbounds is None:
-            self.widget = pn.widgets.IntInput(value=value, **kw)
-        elif isinstance(p, param.Integer):
-            low, high = p.softbounds
-            self.widget = pn.widgets.EditableIntSlider(value=value, start=low, end=high, step=p.step or 1, **kw)
+            self.widget = pn.widgets.Select.from_param(p, sizing_mode="stretch_width", css_classes=classes,
+                                                       **_label_kw(p.label))
         else:
-            low, high = p.softbounds
-            self.widget = pn.widgets.EditableFloatSlider(value=value, start=low, end=high, step=p.step or
-                                                         (high - low) / 100, **kw)
+            integer = isinstance(p, param.Integer)
+            box = pn.widgets.IntInput if integer else pn.widgets.FloatInput
+            if p.softbounds is None:
+                self.widget = box(value=value, sizing_mode="stretch_width", **_label_kw(p.label))
+            else:
+                low, high = p.softbounds
+                step = p.step or (1 if integer else (high - low) / 100)
+                kind = pn.widgets.IntSlider if integer else pn.widgets.FloatSlider
+                self.slider = kind(value=value, start=min(low, value), end=max(high, value), step=step,
+                                   show_value=False, sizing_mode="stretch_width", margin=(5, 4, 5, 10),
+                                   **_label_kw(p.label))
+                self.widget = box(value=value, width=88, step=step, margin=(5, 4, 5, 4), align="end")
+                self.slider.param.watch(self._typed, "value")
+            self.widget.param.watch(self._typed, "value")
+            controls.param.watch(self._from_controls, name)
+            controls.param.watch(self._bounds_changed, name, what="softbounds")
         self.message = pn.pane.HTML("", visible=False, css_classes=["rv-field-error", f"rv-field-error-{name}"],
                                     margin=(0, 10, 4, 10),
                                     sizing_mode="stretch_width")
         self._tooltip = pn.widgets.TooltipIcon(value=p.doc or "", margin=(22, 0, 0, 0))
         self._syncing = False
         self._layout = None
-        if not isinstance(p, param.Selector):
-            self.widget.param.watch(self._typed, "value")
-            controls.param.watch(self._from_controls, name)
-            controls.param.watch(self._bounds_changed, name, what="softbounds")
 
     def _typed(self, event):
         if self._syncing:
@@ -73,13 +85,14 @@ class Field(pn.viewable.Viewer):
             self._set_widget(getattr(self._controls, self.name_))  # back to the value in force
         else:
             self._show_message("")
+            self._set_widget(getattr(self._controls, self.name_))  # the other widget follows
 
     def _set_widget(self, value):
         self._syncing = True
         try:
-            if hasattr(self.widget, "start") and value is not None:
-                self.widget.start = min(self.widget.start, value)
-                self.widget.end = max(self.widget.end, value)
+            if self.slider is not None and value is not None:
+                self.slider.param.update(start=min(self.slider.start, value), end=max(self.slider.end, value),
+                                         value=value)
             self.widget.value = value
         finally:
             self._syncing = False
@@ -90,15 +103,19 @@ class Field(pn.viewable.Viewer):
         self._set_widget(event.new)
 
     def _bounds_changed(self, event):
-        if event.new is not None and hasattr(self.widget, "start"):
+        if event.new is not None and self.slider is not None:
             value = getattr(self._controls, self.name_)
-            self.widget.start, self.widget.end = min(event.new[0], value), max(event.new[1], value)
+            self.slider.param.update(start=min(event.new[0], value), end=max(event.new[1], value))
 
     def __panel__(self):
         if self._layout is None:
             # A Select from the parameter shows the doc as its own tooltip; the others get an icon.
-            row = self.widget if isinstance(self.widget, pn.widgets.Select) else pn.Row(
-                self.widget, self._tooltip, sizing_mode="stretch_width", margin=0)
+            if isinstance(self.widget, pn.widgets.Select):
+                row = self.widget
+            else:
+                parts = [self.slider] if self.slider is not None else []
+                row = pn.Row(*parts, self.widget, self._tooltip, sizing_mode="stretch_width", margin=0,
+                             css_classes=self._classes)
             self._layout = pn.Column(row, sizing_mode="stretch_width", margin=0)
         return self._layout
 
