@@ -251,6 +251,48 @@ def test_a_shared_link_restores_the_settings(page, console, server):
     assert not console, console
 
 
+def test_roughness_and_corrugation_round_trip_through_the_link(page, console, server):
+    query = ("?roughness=iso3095&roughness_level_dB=6&corrugation=periodic&corrugation_wavelength_mm=27"
+             "&corrugation_depth_um=20&dt_us=50&filter_Hz=2000")
+    _open(page, server["url"] + query)
+    _wait_summary(page, "roughness ISO 3095 +6 dB + periodic corrugation 27 mm, 20 µm")
+    # the roughness reaches 2.8 kHz at 90 km/h: 50 µs gives 7 steps per period, and the page says so
+    note = page.locator(".rv-resolution .rv-resolution-text").first
+    note.wait_for(state="visible", timeout=TIMEOUT_MS)
+    assert "time step of 50 µs" in note.inner_text() and "at most" in note.inner_text()
+    # a changed level goes into the link, and a refused one says the range in dB
+    _type_into(page, "rv-field-roughness_level_dB", "10")
+    _wait_summary(page, "roughness ISO 3095 +10 dB")
+    assert "roughness_level_dB=10" in page.url and "corrugation_wavelength_mm=27" in page.url
+    _type_into(page, "rv-field-roughness_level_dB", "99")
+    message = page.locator(".rv-field-error-roughness_level_dB .rv-field-message").first
+    message.wait_for(state="visible", timeout=TIMEOUT_MS)
+    assert "99 dB refused; allowed from -40 to 40 dB" in message.inner_text()
+    assert page.locator(".rv-field-roughness_level_dB input").first.input_value() == "10"
+    # opening the link restores the same case
+    other = page.context.new_page()
+    try:
+        _open(other, page.url)
+        _wait_summary(other, "roughness ISO 3095 +10 dB + periodic corrugation 27 mm, 20 µm")
+    finally:
+        other.close()
+    assert not console, console
+
+
+def test_presentation_mode_enlarges_the_sidebar(app, console):
+    page = app
+    label = page.locator(".rv-speed .bk-slider-title").first
+    size = lambda: page.evaluate("(el) => parseFloat(getComputedStyle(el).fontSize)", label.element_handle())  # noqa: E731
+    before = size()
+    page.locator(".rv-presentation input").first.check()
+    page.wait_for_function("(args) => parseFloat(getComputedStyle(args[0]).fontSize) > args[1]",
+                           arg=[label.element_handle(), before], timeout=TIMEOUT_MS)
+    assert size() >= 1.25 * before
+    _wait_idle(page)
+    _screenshot(page, "dashboard-presentation.png")
+    assert not console, console
+
+
 def test_a_light_session_is_answered_while_a_heavy_one_runs(browser, server):
     heavy = browser.new_page(viewport={"width": 1200, "height": 900})
     light = browser.new_page(viewport={"width": 1200, "height": 900})

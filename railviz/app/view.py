@@ -100,14 +100,23 @@ class _Fields(dict):
     def __init__(self, controls):
         super().__init__()
         self._controls = controls
+        self.large = False
 
     def __missing__(self, name):
         field = self[name] = Field(self._controls, name, self.CLASSES.get(name))
+        if self.large:
+            field.set_large(True)
         return field
+
+    def set_large(self, large: bool) -> None:
+        """Large fonts in every field, and in those built later (presentation mode)."""
+        self.large = large
+        for field in self.values():
+            field.set_large(large)
 
 
 #: Larger fonts of the sidebar in presentation mode: Bokeh's widgets read --bokeh-font-size.
-PRESENTATION_CSS = ":host { --bokeh-font-size: 17px; font-size: 17px; }"
+PRESENTATION_CSS = ":host { --bokeh-font-size: 16px; font-size: 16px; }"
 
 
 class SimulationView(pn.viewable.Viewer):
@@ -219,7 +228,8 @@ class SimulationView(pn.viewable.Viewer):
                     download.disabled = False
                 self._csv_download.filename = export.file_stem(outcome.settings) + ".csv"
                 notes = resolution_notes(outcome.result)
-                self._resolution.object = "<br>".join(html.escape(n) for n in notes)
+                self._resolution.object = "".join(f"<div class='rv-resolution-text'>{html.escape(n)}</div>"
+                                                  for n in notes)
                 self._resolution.visible = bool(notes)
                 self.error = ""
                 solver = outcome.result.report.wall_time
@@ -452,8 +462,10 @@ class SimulationView(pn.viewable.Viewer):
     @param.depends("presentation", watch=True)
     def _sidebar_fonts(self):
         sidebar = getattr(self, "_sidebar", None)
-        if sidebar is not None:
-            sidebar.stylesheets = [PRESENTATION_CSS] if self.presentation else []
+        with pn.io.hold(self._doc):
+            self._fields.set_large(self.presentation)
+            if sidebar is not None:
+                sidebar.stylesheets = [PRESENTATION_CSS] if self.presentation else []
 
     def show_cached(self) -> bool:
         """Show the pool's finished run of the current settings at once, if it has one (the

@@ -27,6 +27,12 @@ def button(text: str, primary: bool = False, **kw) -> pn.widgets.Button:
     return pn.widgets.Button(**kw)
 
 
+# A long label wraps above its slider rather than run under the number box (large fonts).
+_WRAP_TITLE = ".bk-slider-title { white-space: normal; overflow-wrap: anywhere; }"
+#: Form controls do not inherit the page's font size: in large mode each widget is told.
+LARGE_INPUT_CSS = "input, select, .bk-input { font-size: 16px; }"
+
+
 def _label_kw(text: str) -> dict:
     return {"label" if _NEW_BUTTONS else "name": text}
 
@@ -63,6 +69,7 @@ class Field(pn.viewable.Viewer):
                 kind = pn.widgets.IntSlider if integer else pn.widgets.FloatSlider
                 self.slider = kind(value=value, start=min(low, value), end=max(high, value), step=step,
                                    show_value=False, sizing_mode="stretch_width", margin=(5, 4, 5, 10),
+                                   stylesheets=[_WRAP_TITLE],
                                    **_label_kw(p.label))
                 self.widget = box(value=value, width=88, step=step, margin=(5, 4, 5, 4), align="end")
                 self.slider.param.watch(self._typed, "value")
@@ -75,6 +82,10 @@ class Field(pn.viewable.Viewer):
         self._tooltip = pn.widgets.TooltipIcon(value=p.doc or "", margin=(22, 0, 0, 0))
         self._syncing = False
         self._layout = None
+
+    def set_large(self, large: bool) -> None:
+        """Large fonts in the number box or menu (presentation mode)."""
+        self.widget.stylesheets = [LARGE_INPUT_CSS] if large else []
 
     def _typed(self, event):
         if self._syncing:
