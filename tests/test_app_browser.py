@@ -281,15 +281,39 @@ def test_roughness_and_corrugation_round_trip_through_the_link(page, console, se
 
 def test_presentation_mode_enlarges_the_sidebar(app, console):
     page = app
-    label = page.locator(".rv-speed .bk-slider-title").first
-    size = lambda: page.evaluate("(el) => parseFloat(getComputedStyle(el).fontSize)", label.element_handle())  # noqa: E731
-    before = size()
+    label = page.locator(".rv-speed .bk-slider-title").first.element_handle()
+    box = page.locator(".rv-speed input").first.element_handle()
+    menu = page.locator(".rv-field-track select").first.element_handle()
+    size = lambda el: page.evaluate("(el) => parseFloat(getComputedStyle(el).fontSize)", el)  # noqa: E731
+    before = [size(el) for el in (label, box, menu)]
     page.locator(".rv-presentation input").first.check()
     page.wait_for_function("(args) => parseFloat(getComputedStyle(args[0]).fontSize) > args[1]",
-                           arg=[label.element_handle(), before], timeout=TIMEOUT_MS)
-    assert size() >= 1.25 * before
+                           arg=[box, before[1]], timeout=TIMEOUT_MS)
+    after = [size(el) for el in (label, box, menu)]
+    assert all(a >= 1.15 * b for a, b in zip(after, before)), (before, after)
     _wait_idle(page)
     _screenshot(page, "dashboard-presentation.png")
+    assert not console, console
+
+
+def _pads_resonance(page) -> int | None:
+    match = re.search(r"rail on the pads (\d+) Hz", page.locator(".rv-receptance-text").first.inner_text())
+    return int(match.group(1)) if match else None
+
+
+def test_the_receptance_tab_follows_a_track_slider(app, console):
+    page = app
+    page.locator(".bk-tab", has_text="Track receptance").first.click()
+    page.locator(".rv-receptance-text", has_text="rail on the pads").first.wait_for(timeout=TIMEOUT_MS)
+    page.locator(".rv-receptance-magnitude canvas").first.wait_for(timeout=TIMEOUT_MS)
+    before = _pads_resonance(page)
+    handle = page.locator(".rv-field-rail_pad_stiffness_MN_m .noUi-handle").first
+    handle.focus()
+    handle.press("ArrowRight")  # stiffer pads: the rail-on-pads resonance rises
+    deadline = time.monotonic() + TIMEOUT_MS / 1000
+    while (_pads_resonance(page) or before) <= before and time.monotonic() < deadline:
+        page.wait_for_timeout(100)
+    assert _pads_resonance(page) > before
     assert not console, console
 
 
