@@ -8,7 +8,10 @@ loads the compiled kernels in the workers, is timed separately), then times in t
   shows the key numbers of the new speed, the plotted data has changed and the busy indicator
   is off (targets: 0.5 s on a quiet machine);
 - a train change: one step of the "vehicles in the train" slider, 1 -> 2 or 2 -> 1 vehicles,
-  until the page shows the new train and is idle (target: 1.5 s).
+  until the page shows the new train and is idle (target: 1.5 s);
+- the track receptance tab: from the click on the tab until its figures and resonances show,
+  then one step of the fastener stiffness slider until the named rail-on-pads resonance
+  changes (target: about 1 s).
 
 Every change is to settings not computed before, so no result comes from the server's cache.
 
@@ -41,7 +44,8 @@ CHROMIUM_FLAGS = [
     "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
     "--disable-background-networking", "--disable-component-update", "--disable-sync",
 ]
-TARGETS_S = {"first page": 3.0, "another page": 3.0, "slider change": 0.5, "train change": 1.5}
+TARGETS_S = {"first page": 3.0, "another page": 3.0, "slider change": 0.5, "train change": 1.5,
+             "receptance tab": 1.0, "receptance update": 1.0}
 
 JS_TIME_MAXIMA = """() => {
   const out = [];
@@ -149,8 +153,36 @@ def measure(url: str, rounds: int, chromium: str, screenshot: str | None = None)
             trains.append(_step(page, "rv-n-vehicles", key, label, False))
         if screenshot:
             page.screenshot(path=screenshot, full_page=True)
+        tab, updates = _receptance(page, rounds)
         browser.close()
-    return {"first page": [first], "another page": [second], "slider change": sliders, "train change": trains, "server status": status}
+    return {"first page": [first], "another page": [second], "slider change": sliders, "train change": trains,
+            "receptance tab": [tab], "receptance update": updates, "server status": status}
+
+
+def _pads_resonance(page) -> str:
+    match = re.search(r"rail on the pads (\d+) Hz", page.locator(".rv-receptance-text").first.inner_text())
+    return match.group(1) if match else ""
+
+
+def _receptance(page, rounds: int) -> tuple[float, list[float]]:
+    """Seconds until the receptance tab shows, and per fastener slider step until it follows."""
+    start = time.perf_counter()
+    page.locator(".bk-tab", has_text="Track receptance").first.click()
+    page.locator(".rv-receptance-text", has_text="rail on the pads").first.wait_for(timeout=120_000)
+    page.locator(".rv-receptance-magnitude canvas").first.wait_for(timeout=120_000)
+    tab = time.perf_counter() - start
+    updates = []
+    for _ in range(rounds):
+        page.wait_for_timeout(300)
+        before = _pads_resonance(page)
+        handle = page.locator(".rv-field-rail_pad_stiffness_MN_m .noUi-handle").first
+        handle.focus()
+        start = time.perf_counter()
+        handle.press("ArrowRight")
+        while _pads_resonance(page) in ("", before) and time.perf_counter() - start < 120:
+            page.wait_for_timeout(20)
+        updates.append(time.perf_counter() - start)
+    return tab, updates
 
 
 def main(argv=None) -> int:

@@ -73,7 +73,9 @@ def create_app(pool: RunPool | None = None, study_root=None):
     _extensions()
     pool = pool or get_pool()
     if isinstance(pool, RunPool) and not pool.started:
-        pool.start(wait=False)
+        # Under `panel serve --warm` this runs before the first visitor: the kernels are loaded
+        # and the default case is in the cache when the first page is asked for.
+        pool.start(wait=True)
     view = SimulationView(pool=pool)
     in_session = pn.state.curdoc is not None and pn.state.curdoc.session_context is not None
     if in_session and pn.state.location is not None:

@@ -150,6 +150,7 @@ class SimulationView(pn.viewable.Viewer):
         self.pool = pool
         self.session = uuid.uuid4().hex
         self._generation = 0
+        self._cached_generation = -1  # the request answered from the pool's cache
         self._applying = False
         self._lock = threading.Lock()
         self._doc = pn.state.curdoc if (pn.state.curdoc and pn.state.curdoc.session_context) else None
@@ -191,6 +192,8 @@ class SimulationView(pn.viewable.Viewer):
         self.busy = True
         self.status = "Computing…"
         state = self.pool.submit(self.session, "run", settings, partial(self._delivered, generation))
+        if state == "cached":
+            self._cached_generation = generation
         if state == "queued" and self.busy:
             ahead = self.pool.queue_position(self.session)
             if ahead:
@@ -233,8 +236,9 @@ class SimulationView(pn.viewable.Viewer):
                 self._resolution.visible = bool(notes)
                 self.error = ""
                 solver = outcome.result.report.wall_time
-                self.status = (f"Updated: solver {solver:.2f} s, drawing {time.perf_counter() - start:.2f} s "
-                               "on the server.")
+                drawing = f"drawing {time.perf_counter() - start:.2f} s on the server"
+                self.status = (f"Shown from the server's finished runs; {drawing}." if generation == self._cached_generation
+                               else f"Updated: solver {solver:.2f} s, {drawing}.")
             else:
                 self.error = outcome.error or "Unknown error"
                 self.status = ("Last change failed; the plots show the last valid run." if self.shown
@@ -476,7 +480,7 @@ class SimulationView(pn.viewable.Viewer):
             return False
         with self._lock:
             self._generation += 1
-            generation = self._generation
+            generation = self._cached_generation = self._generation
         self._apply(generation, outcome, figure_data(outcome, self.pins, X_AXES[self.x_axis]))
         return True
 
