@@ -48,6 +48,7 @@ class ReceptanceView(pn.viewable.Viewer):
         self._schedule = schedule
         self._stale = True
         self.data = None
+        self._figures = None  # ReceptanceFigures on display
         self._panes = {k: pn.pane.Bokeh(None, sizing_mode="stretch_width", css_classes=[f"rv-receptance-{k}"],
                                         styles={"flex": "1 1 560px"}) for k in ("magnitude", "phase", "decay")}
         self._text = pn.pane.HTML("", css_classes=["rv-receptance-message"], sizing_mode="stretch_width")
@@ -93,9 +94,16 @@ class ReceptanceView(pn.viewable.Viewer):
             self._say(value.error or "Not computed.", error=True)
             return
         self.data = value
-        figures = figures_of(value)
-        for key, fig in figures.items():
-            self._panes[key].object = fig
+        doc = pn.state.curdoc if (pn.state.curdoc and pn.state.curdoc.session_context) else None
+        shape = _shape(value)
+        if self._figures is not None and self._figures.shape == shape:
+            with pn.io.hold(doc):  # the same curves and lines: new data into the figures on display
+                self._figures.update(value)
+        else:
+            with pn.io.hold(doc, freeze=True):
+                self._figures = ReceptanceFigures(value)
+                for key, fig in self._figures.figures.items():
+                    self._panes[key].object = fig
         res = value["resonances"]["euler"]
         pp = value["resonances"]["timoshenko"].get("pinned_pinned")
         self._say(f"Track {value['track']}: " + "; ".join(
@@ -127,44 +135,87 @@ def _label(key: str) -> str:
     return RESONANCE_LABELS.get(key, key)
 
 
+def _shape(value: dict) -> tuple:
+    """What the figures of a result hold: its curves and named resonances."""
+    return tuple(value["curves"]), tuple((m, tuple(r)) for m, r in value["resonances"].items())
+
+
+class ReceptanceFigures:
+    """Bokeh figures of a :func:`railviz.app.worker.receptance_job` result, updated in place
+    by :meth:`update` with another result of the same :attr:`shape` (new data, no new figure)."""
+
+    def __init__(self, value: dict):
+        self.shape = _shape(value)
+        self.figures = {}
+        self._curves = []  # (key, model, data source)
+        self._lines = []  # (model, resonance name, span, label or None)
+        self._build_receptance(value)
+        self._build_decay(value)
+        self.update(value)
+
+    def _build_receptance(self, value):
+        from bokeh.models import ColumnDataSource, HoverTool, Label, Span
+        from bokeh.plotting import figure
+
+        for key, title, ylabel, ytype in (("magnitude", "Point receptance, magnitude", "Receptance [m/N]", "log"),
+                                          ("phase", "Point receptance, phase", "Phase [°]", "linear")):
+            p = figure(title=title, height=320, sizing_mode="stretch_width", x_axis_type="log", y_axis_type=ytype,
+                       x_axis_label="Frequency [Hz]", y_axis_label=ylabel, tools="pan,wheel_zoom,box_zoom,reset")
+            renderers = []
+            for model in value["curves"]:
+                source = ColumnDataSource({"x": [], "y": []})
+                renderers.append(p.line("x", "y", source=source, color=COLORS[model], line_width=1.6,
+                                        legend_label=NAMES[model], name=NAMES[model]))
+                self._curves.append((key, model, source))
+            for model, res in value["resonances"].items():
+                for name in res:
+                    if model == "timoshenko" and name != "pinned_pinned":
+                        continue  # the same for both rails
+                    span = Span(location=1.0, dimension="height", line_dash="dashed", line_alpha=0.6,
+                                line_color=COLORS[model] if name == "pinned_pinned" else "gray")
+                    p.add_layout(span)
+                    label = None
+                    if key == "magnitude":
+                        label = Label(x=1.0, y=5, x_units="data", y_units="screen", angle=np.pi / 2,
+                                      text=_label(name).split(" (")[0], text_font_size="8pt", text_color="dimgray")
+                        p.add_layout(label)
+                    self._lines.append((model, name, span, label))
+            p.add_tools(HoverTool(renderers=renderers, mode="vline",
+                                  tooltips=[("rail", "$name"), ("frequency [Hz]", "@x{0.0}"), (ylabel, "@y")]))
+            p.legend.location = "bottom_left"
+            p.legend.click_policy = "mute"
+            self.figures[key] = p
+
+    def _build_decay(self, value):
+        from bokeh.models import ColumnDataSource, HoverTool, Span
+        from bokeh.plotting import figure
+
+        p = figure(title="Track decay rate by one-third-octave band (Euler rail)", height=320,
+                   sizing_mode="stretch_width", x_axis_type="log", x_axis_label="Band centre [Hz]",
+                   y_axis_label="Decay rate [dB/m]", tools="pan,wheel_zoom,box_zoom,reset")
+        self._decay = ColumnDataSource({"x": [], "y": []})
+        p.line("x", "y", source=self._decay, color=COLORS["euler"], line_width=1.6)
+        p.scatter("x", "y", source=self._decay, color=COLORS["euler"], size=6)
+        self._lower = Span(location=0.0, dimension="width", line_dash="dotted", line_color="gray")
+        p.add_layout(self._lower)
+        p.add_tools(HoverTool(tooltips=[("band [Hz]", "@x{0}"), ("decay rate [dB/m]", "@y{0.00}")]))
+        self.figures["decay"] = p
+
+    def update(self, value: dict) -> None:
+        """Show another result of the same shape."""
+        f = value["frequency"]
+        for key, model, source in self._curves:
+            magnitude, phase = value["curves"][model]
+            source.data = {"x": f, "y": magnitude if key == "magnitude" else phase}
+        for model, name, span, label in self._lines:
+            span.location = value["resonances"][model][name]
+            if label is not None:
+                label.x = value["resonances"][model][name]
+        centres, rate, lower = value["decay"]
+        self._decay.data = {"x": np.asarray(centres), "y": np.asarray(rate)}
+        self._lower.location = float(lower)
+
+
 def figures_of(value: dict) -> dict:
     """Bokeh figures of a :func:`railviz.app.worker.receptance_job` result."""
-    from bokeh.models import HoverTool, Label, Span
-    from bokeh.plotting import figure
-
-    f = value["frequency"]
-    figs = {}
-    for key, title, ylabel, ytype in (("magnitude", "Point receptance, magnitude", "Receptance [m/N]", "log"),
-                                      ("phase", "Point receptance, phase", "Phase [°]", "linear")):
-        p = figure(title=title, height=320, sizing_mode="stretch_width", x_axis_type="log", y_axis_type=ytype,
-                   x_axis_label="Frequency [Hz]", y_axis_label=ylabel, tools="pan,wheel_zoom,box_zoom,reset")
-        renderers = []
-        for model, (mag, phase) in value["curves"].items():
-            y = mag if key == "magnitude" else phase
-            renderers.append(p.line(f, y, color=COLORS[model], line_width=1.6, legend_label=NAMES[model],
-                                    name=NAMES[model]))
-        for model, res in value["resonances"].items():
-            for name, freq in res.items():
-                if model == "timoshenko" and name != "pinned_pinned":
-                    continue  # the same for both rails
-                p.add_layout(Span(location=freq, dimension="height", line_dash="dashed", line_alpha=0.6,
-                                  line_color=COLORS[model] if name == "pinned_pinned" else "gray"))
-                if key == "magnitude":
-                    p.add_layout(Label(x=freq, y=5, x_units="data", y_units="screen", angle=np.pi / 2,
-                                       text=_label(name).split(" (")[0], text_font_size="8pt",
-                                       text_color="dimgray"))
-        p.add_tools(HoverTool(renderers=renderers, mode="vline",
-                              tooltips=[("rail", "$name"), ("frequency [Hz]", "@x{0.0}"), (ylabel, "@y")]))
-        p.legend.location = "bottom_left"
-        p.legend.click_policy = "mute"
-        figs[key] = p
-    centres, rate, lower = value["decay"]
-    p = figure(title="Track decay rate by one-third-octave band (Euler rail)", height=320,
-               sizing_mode="stretch_width", x_axis_type="log", x_axis_label="Band centre [Hz]",
-               y_axis_label="Decay rate [dB/m]", tools="pan,wheel_zoom,box_zoom,reset")
-    p.line(centres, rate, color=COLORS["euler"], line_width=1.6)
-    p.scatter(centres, rate, color=COLORS["euler"], size=6)
-    p.add_layout(Span(location=lower, dimension="width", line_dash="dotted", line_color="gray"))
-    p.add_tools(HoverTool(tooltips=[("band [Hz]", "@x{0}"), ("decay rate [dB/m]", "@y{0.00}")]))
-    figs["decay"] = p
-    return figs
+    return ReceptanceFigures(value).figures
