@@ -21,6 +21,10 @@ Usage::
     python benchmarks/bench_dashboard.py --rounds 10 --json bench.json
     python benchmarks/bench_dashboard.py --url http://127.0.0.1:5006/
 
+With ``NUMBA_CACHE_DIR`` set to an empty folder the server start includes compiling the kernels
+(the first page must not wait for that: the server accepts visitors only once its workers are
+ready).
+
 Needs playwright and Chromium (``/usr/bin/chromium`` or ``--chromium PATH``).
 """
 
@@ -70,7 +74,7 @@ def free_port() -> int:
 
 
 @contextlib.contextmanager
-def serve(port: int, timeout: float = 300.0):
+def serve(port: int, timeout: float = 900.0):
     """Run `railviz app` on 127.0.0.1:port until the block ends; yields (url, start-up time)."""
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH", "")]))

@@ -97,27 +97,49 @@ class RunPool:
         return ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx,
                                    initializer=worker.init, initargs=(self._cancel,))
 
-    def start(self, wait: bool = True) -> "RunPool":
-        """Start the workers and load the compiled kernels in each (runs the default case)."""
+    def start(self, wait: bool = True, timeout: float = 900.0) -> "RunPool":
+        """Start the workers and load the compiled kernels in each (runs the default case).
+
+        One worker goes first: on a machine without numba's cache it compiles the kernels and
+        writes the cache, which the others then load (a few seconds) instead of compiling the
+        same code at the same time. ``wait``: return when every worker is ready, or after
+        ``timeout`` [s].
+        """
         with self._lock:
             if self._executor is None:
                 self._executor = self._new_executor()
-        futures = [self._executor.submit(worker.warm_up) for _ in range(self.workers)]
+            executor = self._executor
 
-        def done(future):
+        def remember(future) -> None:
             try:
                 outcome = future.result()
                 if outcome is not None and outcome.ok:
                     self._remember(outcome)
             except Exception:  # noqa: BLE001 - a failed warm-up only costs time later
                 log.exception("warm-up failed")
-            if all(f.done() for f in futures):
-                self.ready.set()
 
-        for f in futures:
-            f.add_done_callback(done)
+        def first_done(future) -> None:
+            remember(future)
+            if self.workers == 1:
+                self.ready.set()
+                return
+            try:  # all at once, so that the executor starts every other process now
+                rest = [executor.submit(worker.warm_up) for _ in range(self.workers)]
+            except RuntimeError:  # shut down meanwhile
+                self.ready.set()
+                return
+
+            def done(f):
+                remember(f)
+                if all(r.done() for r in rest):
+                    self.ready.set()
+
+            for f in rest:
+                f.add_done_callback(done)
+
+        executor.submit(worker.warm_up).add_done_callback(first_done)
         if wait:
-            self.ready.wait(300)
+            self.ready.wait(timeout)
         return self
 
     def shutdown(self) -> None:
