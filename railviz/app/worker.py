@@ -8,8 +8,10 @@ superseded or over-long run stops within one chunk.
 from __future__ import annotations
 
 import time
+import warnings
 
 import numpy as np
+from numba.core.errors import NumbaPerformanceWarning
 from threadpoolctl import threadpool_limits
 
 import railviz
@@ -26,6 +28,9 @@ def init(cancel_flags) -> None:
     """Worker initializer: keep the shared cancel flags."""
     global _CANCEL
     _CANCEL = cancel_flags
+    # numba's hints for its developers (shown while it compiles) are no message for the
+    # server's console.
+    warnings.simplefilter("ignore", NumbaPerformanceWarning)
 
 
 def _callback(slot: int | None, budget: RunBudget):
