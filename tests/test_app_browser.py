@@ -251,6 +251,72 @@ def test_a_shared_link_restores_the_settings(page, console, server):
     assert not console, console
 
 
+def test_roughness_and_corrugation_round_trip_through_the_link(page, console, server):
+    query = ("?roughness=iso3095&roughness_level_dB=6&corrugation=periodic&corrugation_wavelength_mm=27"
+             "&corrugation_depth_um=20&dt_us=50&filter_Hz=2000")
+    _open(page, server["url"] + query)
+    _wait_summary(page, "roughness ISO 3095 +6 dB + periodic corrugation 27 mm, 20 µm")
+    # the roughness reaches 2.8 kHz at 90 km/h: 50 µs gives 7 steps per period, and the page says so
+    note = page.locator(".rv-resolution .rv-resolution-text").first
+    note.wait_for(state="visible", timeout=TIMEOUT_MS)
+    assert "time step of 50 µs" in note.inner_text() and "at most" in note.inner_text()
+    # a changed level goes into the link, and a refused one says the range in dB
+    _type_into(page, "rv-field-roughness_level_dB", "10")
+    _wait_summary(page, "roughness ISO 3095 +10 dB")
+    assert "roughness_level_dB=10" in page.url and "corrugation_wavelength_mm=27" in page.url
+    _type_into(page, "rv-field-roughness_level_dB", "99")
+    message = page.locator(".rv-field-error-roughness_level_dB .rv-field-message").first
+    message.wait_for(state="visible", timeout=TIMEOUT_MS)
+    assert "99 dB refused; allowed from -40 to 40 dB" in message.inner_text()
+    assert page.locator(".rv-field-roughness_level_dB input").first.input_value() == "10"
+    # opening the link restores the same case
+    other = page.context.new_page()
+    try:
+        _open(other, page.url)
+        _wait_summary(other, "roughness ISO 3095 +10 dB + periodic corrugation 27 mm, 20 µm")
+    finally:
+        other.close()
+    assert not console, console
+
+
+def test_presentation_mode_enlarges_the_sidebar(app, console):
+    page = app
+    label = page.locator(".rv-speed .bk-slider-title").first.element_handle()
+    box = page.locator(".rv-speed input").first.element_handle()
+    menu = page.locator(".rv-field-track select").first.element_handle()
+    size = lambda el: page.evaluate("(el) => parseFloat(getComputedStyle(el).fontSize)", el)  # noqa: E731
+    before = [size(el) for el in (label, box, menu)]
+    page.locator(".rv-presentation input").first.check()
+    page.wait_for_function("(args) => parseFloat(getComputedStyle(args[0]).fontSize) > args[1]",
+                           arg=[box, before[1]], timeout=TIMEOUT_MS)
+    after = [size(el) for el in (label, box, menu)]
+    assert all(a >= 1.15 * b for a, b in zip(after, before)), (before, after)
+    _wait_idle(page)
+    _screenshot(page, "dashboard-presentation.png")
+    assert not console, console
+
+
+def _pads_resonance(page) -> int | None:
+    match = re.search(r"rail on the pads (\d+) Hz", page.locator(".rv-receptance-text").first.inner_text())
+    return int(match.group(1)) if match else None
+
+
+def test_the_receptance_tab_follows_a_track_slider(app, console):
+    page = app
+    page.locator(".bk-tab", has_text="Track receptance").first.click()
+    page.locator(".rv-receptance-text", has_text="rail on the pads").first.wait_for(timeout=TIMEOUT_MS)
+    page.locator(".rv-receptance-magnitude canvas").first.wait_for(timeout=TIMEOUT_MS)
+    before = _pads_resonance(page)
+    handle = page.locator(".rv-field-rail_pad_stiffness_MN_m .noUi-handle").first
+    handle.focus()
+    handle.press("ArrowRight")  # stiffer pads: the rail-on-pads resonance rises
+    deadline = time.monotonic() + TIMEOUT_MS / 1000
+    while (_pads_resonance(page) or before) <= before and time.monotonic() < deadline:
+        page.wait_for_timeout(100)
+    assert _pads_resonance(page) > before
+    assert not console, console
+
+
 def test_a_light_session_is_answered_while_a_heavy_one_runs(browser, server):
     heavy = browser.new_page(viewport={"width": 1200, "height": 900})
     light = browser.new_page(viewport={"width": 1200, "height": 900})
