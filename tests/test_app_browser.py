@@ -234,7 +234,7 @@ def test_a_slider_step_redraws_and_a_bad_typed_value_is_refused_next_to_its_fiel
     _type_into(page, "rv-speed", "-5")
     message = page.locator(".rv-field-error-speed_kmh .rv-field-message").first
     message.wait_for(state="visible", timeout=TIMEOUT_MS)
-    assert "allowed from 1 to 600 km/h" in message.inner_text()
+    assert "allowed from 1 to 720 km/h" in message.inner_text()
     page.wait_for_timeout(500)
     assert "at 95 km/h" in _summary(page) and page.locator(".rv-speed input").first.input_value() == "95"
     assert not console, console

@@ -71,7 +71,7 @@ def test_every_control_has_a_plain_tooltip_and_units_in_its_label():
 def test_a_typed_value_out_of_range_is_refused_in_the_controls_units():
     c = SimulationControls()
     message = c.try_set("speed_kmh", -5)
-    assert message == "Speed: -5 km/h refused; allowed from 1 to 600 km/h."
+    assert message == "Speed: -5 km/h refused; allowed from 1 to 720 km/h."
     assert c.speed_kmh == 90.0
     assert "not a number" in c.try_set("speed_kmh", "abc") and c.speed_kmh == 90.0
     assert "whole number" in c.try_set("n_vehicles", 2.5) and c.n_vehicles == 1
@@ -340,7 +340,7 @@ def test_a_refused_value_changes_nothing_else(view):
     field = view._fields["speed_kmh"]  # noqa: SLF001
     runs = view.runs
     field.widget.value = -5.0  # what typing -5 into the box does
-    assert field.message.visible and "allowed from 1 to 600 km/h" in field.message.object
+    assert field.message.visible and "allowed from 1 to 720 km/h" in field.message.object
     assert field.widget.value == 90.0 and view.controls.speed_kmh == 90.0 and view.runs == runs
     field.widget.value = 95.0
     assert not field.message.visible and view.controls.speed_kmh == 95.0 and view.runs == runs + 1

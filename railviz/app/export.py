@@ -12,8 +12,9 @@ import re
 
 from railviz import presets
 from railviz import studies
-from railviz.app.state import MM, NO_IRREGULARITY, OFF, TRACK_PARAMETERS, UM_PER_M, _spectrum_name, \
+from railviz.app.state import NO_IRREGULARITY, OFF, TRACK_PARAMETERS, UM_PER_M, _spectrum_name, \
     build_inputs, describe_settings
+from railviz.units import MM
 
 __all__ = ["case_of", "study_toml", "python_script", "file_stem"]
 
@@ -55,6 +56,7 @@ def python_script(settings: dict) -> str:
         "import railviz",
         "from railviz import presets",
         "from railviz.irregularity import Corrugation, DippedJoint, RandomProfile, RoughnessProfile, WheelFlat",
+        "from railviz.units import kmh_to_m_s",
         "",
         f"vehicle = presets.vehicle({s['vehicle']!r})",
         f"train = railviz.Train.of(vehicle, {int(s['n_vehicles'])})",
@@ -88,7 +90,7 @@ def python_script(settings: dict) -> str:
     else:
         lines.append("irregularity = None  # smooth rail")
     lines += [
-        f"result = railviz.simulate(train, track, speed={_float(s['speed_kmh'])} / 3.6, "
+        f"result = railviz.simulate(train, track, speed=kmh_to_m_s({_float(s['speed_kmh'])}), "
         f"irregularity=irregularity,",
         f"                          dt={_float(inputs.options['dt'])}, initial={s['initial']!r}, "
         f"filter_cutoff={_float(inputs.options['filter_cutoff'])})",

@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import signal
 
-from railviz.app.state import KN, MM, RunOutcome
+from railviz.app.state import RunOutcome
+from railviz.units import KN, MM
 
 MAX_BUCKETS = 500
 CURRENT = "#1f77b4"

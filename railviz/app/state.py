@@ -37,7 +37,10 @@ import param
 import railviz
 from railviz import irregularity as rv_irregularity
 from railviz import presets
+from railviz._validation import MAX_MODES, MAX_VEHICLES
+from railviz.parameters import SPEED
 from railviz.simulation import run_layout
+from railviz.units import KMH, KN, KN_S_PER_M, MM, MN_PER_M, US, m_s_to_kmh
 
 __all__ = [
     "SimulationControls", "SimulationInputs", "RunOutcome", "RunCancelled", "RunBudget",
@@ -48,13 +51,7 @@ __all__ = [
 
 log = logging.getLogger("railviz.app")
 
-# --- unit conversion: the only place display units meet SI -------------------------------------
-KMH = 1.0 / 3.6  # m/s per km/h
-MN_PER_M = 1.0e6  # N/m per MN/m
-KN_S_PER_M = 1.0e3  # N s/m per kN s/m
-MM = 1.0e-3  # m per mm
-US = 1.0e-6  # s per µs
-KN = 1.0e3  # N per kN
+# --- unit conversion: display units meet SI through railviz.units -------------------------------------
 
 DEFAULT_VEHICLE = "ALn688"
 DEFAULT_TRACK = "alcamo-marsala"
@@ -301,7 +298,7 @@ class SimulationControls(param.Parameterized):
         doc="The railcar: ALn688 (Italian diesel railcar, 46 t), C62A (freight wagon) or ETR500 "
             "(high-speed power car).")
     n_vehicles = param.Integer(
-        default=1, bounds=(1, 20), softbounds=(1, 6), label="Vehicles in the train",
+        default=1, bounds=(1, MAX_VEHICLES), softbounds=(1, 6), label="Vehicles in the train",
         doc="How many identical vehicles are coupled; typical 1 (a railcar) to 6 (a short train).")
     # track
     track = param.Selector(
@@ -309,7 +306,7 @@ class SimulationControls(param.Parameterized):
         doc="The track build-up: the paper's Alcamo–Marsala line or a UIC60 track with rigid or "
             "elastic fasteners on sand or clay. Choosing one fills the fastener and ground values.")
     speed_kmh = param.Number(
-        default=90.0, bounds=(1.0, 600.0), softbounds=(10.0, 400.0), step=5.0, label="Speed [km/h]",
+        default=90.0, bounds=(1.0, m_s_to_kmh(SPEED.high)), softbounds=(10.0, 400.0), step=5.0, label="Speed [km/h]",
         doc="Running speed; typical 60–160 km/h on a regional line, up to 300 km/h high speed.")
     rail_pad_stiffness_MN_m = param.Number(
         default=_DEFAULTS["rail_pad_stiffness_MN_m"], bounds=(1e-3, 1e6),
@@ -413,7 +410,7 @@ class SimulationControls(param.Parameterized):
                          label="Time step [µs]",
                          doc="Time between two computed instants; 100 µs resolves the track up to about "
                              "1.5 kHz. Smaller is more accurate and slower.")
-    n_modes = param.Integer(default=_DEFAULTS["n_modes"], bounds=(1, 5000), softbounds=(10, 600), step=10,
+    n_modes = param.Integer(default=_DEFAULTS["n_modes"], bounds=(1, MAX_MODES), softbounds=(10, 600), step=10,
                             label="Rail modes",
                             doc="How many bending shapes describe the rail; the track preset gives "
                                 "two per sleeper bay. More is more accurate and slower.")
@@ -440,7 +437,7 @@ class SimulationControls(param.Parameterized):
         """Set a control from a typed value; '' if done, else why it was refused.
 
         A refused value changes nothing. The message gives the allowed range in the control's
-        unit, e.g. ``"Speed: -5 km/h refused; allowed from 1 to 600 km/h."``.
+        unit, e.g. ``"Speed: -5 km/h refused; allowed from 1 to 720 km/h."``.
         """
         p = self.param[name]
         unit = unit_of(p)
@@ -646,7 +643,7 @@ def build_inputs(settings: dict, budget: RunBudget | None = None) -> SimulationI
                          f"allowed up to {math.floor(dt_max / US):g} µs")
 
     irregularity = _irregularity(s, track, vehicle, n_wheels)
-    speed = float(s["speed_kmh"]) / 3.6  # [m/s]
+    speed = float(s["speed_kmh"]) * KMH  # [m/s]
     with _context("Speed"):
         _, steps, _ = run_layout(train, track, speed, dt)
     nyquist = 0.5 / dt
