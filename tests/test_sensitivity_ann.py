@@ -1,4 +1,4 @@
-"""The vectorised trainer against scikit-learn, and the paper's ANN analysis end to end."""
+"""The paper's ANN analysis end to end (the trainer itself: test_sensitivity_ann_trainer.py)."""
 
 import warnings
 
@@ -15,7 +15,6 @@ from railviz.sensitivity import (
     MAX_ITERATIONS,
     MAX_NETWORKS,
     METHODS,
-    MLP,
     OUTPUTS,
     TABLE6,
     TABLE6_TWO_SIDED,
@@ -25,125 +24,7 @@ from railviz.sensitivity import (
     resolve_outputs,
     train_mlps,
 )
-from railviz.testing import glorot_init, synthetic_study_table
-
-
-def _sklearn_reference(X, y, hidden, lr, iterations, weights, biases):
-    from sklearn.exceptions import ConvergenceWarning
-    from sklearn.neural_network import MLPRegressor
-
-    reg = MLPRegressor(hidden_layer_sizes=hidden, activation="logistic", solver="sgd", alpha=0.0,
-                       batch_size=len(X), learning_rate="constant", learning_rate_init=lr,
-                       momentum=0.8, nesterovs_momentum=False, shuffle=False, max_iter=1,
-                       tol=0.0, n_iter_no_change=10**9, random_state=0)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ConvergenceWarning)
-        reg.fit(X, y)  # allocates everything; then start again from our initial weights
-        reg.coefs_ = [w.copy() for w in weights]
-        reg.intercepts_ = [b.copy() for b in biases]
-        reg.set_params(warm_start=True, max_iter=iterations)
-        reg.fit(X, y)
-    assert reg.n_iter_ == iterations
-    return reg
-
-
-@pytest.mark.parametrize("kernel", ["auto", "generic"])
-@pytest.mark.parametrize("hidden", [(4,), (5, 3), (3, 4, 2), (9, 9)])
-def test_trainer_matches_sklearn_mlpregressor(hidden, kernel):
-    rng = np.random.default_rng(3)
-    X = rng.random((23, 3))
-    y = np.sin(3 * X[:, 0]) + X[:, 1] ** 2 - 0.5 * X[:, 2]
-    w, b = glorot_init([3, *hidden, 1], np.random.default_rng(1))
-    mine = train_mlps(X, y, [hidden], 0.07, 400, initial=[MLP(tuple(w), tuple(b))],
-                      kernel=kernel)[0]
-    ref = _sklearn_reference(X, y, hidden, 0.07, 400, w, b)
-    for a, c in zip(mine.weights, ref.coefs_):
-        assert_allclose(a, c, rtol=0, atol=1e-11)
-    for a, c in zip(mine.biases, ref.intercepts_):
-        assert_allclose(a, c, rtol=0, atol=1e-11)
-    assert_allclose(mine.predict(X), ref.predict(X), atol=1e-11)
-
-
-def test_trainer_wide_layers_use_the_generic_kernel_and_match_sklearn():
-    rng = np.random.default_rng(8)
-    X = rng.random((17, 11))  # 11 inputs > 9: generic kernel
-    y = X[:, 0] - X[:, 5] ** 2
-    w, b = glorot_init([11, 12, 1], np.random.default_rng(2))
-    mine = train_mlps(X, y, [(12,)], 0.05, 200, initial=[MLP(tuple(w), tuple(b))])[0]
-    ref = _sklearn_reference(X, y, (12,), 0.05, 200, w, b)
-    assert_allclose(mine.weights[0], ref.coefs_[0], atol=1e-11)
-
-
-def _numpy_gd_sigmoid_output(X, y, weights, biases, lr, mom, iterations):
-    """Plain full-batch gradient descent, logistic hidden and output units (reference)."""
-    sig = lambda z: 1.0 / (1.0 + np.exp(-z))  # noqa: E731
-    W = [w.copy() for w in weights]
-    B = [b.copy() for b in biases]
-    VW = [np.zeros_like(w) for w in W]
-    VB = [np.zeros_like(b) for b in B]
-    n = len(X)
-    for _ in range(iterations):
-        acts = [X]
-        for w, b in zip(W, B):
-            acts.append(sig(acts[-1] @ w + b))
-        p = acts[-1]
-        delta = (p - y[:, None]) / n * p * (1 - p)
-        for layer in range(len(W) - 1, -1, -1):
-            gw = acts[layer].T @ delta
-            gb = delta.sum(axis=0)
-            if layer > 0:
-                a = acts[layer]
-                delta_prev = (delta @ W[layer].T) * a * (1 - a)
-            VW[layer] = mom * VW[layer] - lr * gw
-            VB[layer] = mom * VB[layer] - lr * gb
-            W[layer] = W[layer] + VW[layer]
-            B[layer] = B[layer] + VB[layer]
-            if layer > 0:
-                delta = delta_prev
-    return W, B
-
-
-def test_sigmoid_output_unit_matches_a_numpy_reference():
-    rng = np.random.default_rng(11)
-    X = rng.random((30, 4))
-    y = 0.2 + 0.6 * X[:, 0] * X[:, 1]
-    w, b = glorot_init([4, 6, 5, 1], np.random.default_rng(4))
-    net = train_mlps(X, y, [(6, 5)], 0.5, 300, output_activation="sigmoid",
-                     initial=[MLP(tuple(w), tuple(b), "sigmoid")])[0]
-    W, B = _numpy_gd_sigmoid_output(X, y, w, b, 0.5, 0.8, 300)
-    for a, c in zip(net.weights, W):
-        assert_allclose(a, c, atol=1e-11)
-    assert np.all((net.predict(X) > 0) & (net.predict(X) < 1))
-
-
-def test_training_reduces_the_error_and_is_independent_of_threads_and_batches():
-    rng = np.random.default_rng(0)
-    X = rng.random((40, 8))
-    y = 1.0 + 2.0 * X[:, 0] + 1.5 * X[:, 3] ** 2
-    hidden = [(5,), (7, 6), (9, 5, 8), (6,), (8, 8)]
-    tr = [np.sort(rng.permutation(40)[:35]) for _ in hidden]
-    lrs, its = [0.05, 0.1, 0.02, 0.08, 0.03], [1500, 2000, 3000, 1000, 2500]
-    a = train_mlps(X, y, hidden, lrs, its, train_indices=tr, seed=5, n_threads=1, batch_size=1)
-    b = train_mlps(X, y, hidden, lrs, its, train_indices=tr, seed=5, n_threads=2, batch_size=3)
-    for na, nb in zip(a, b):
-        for wa, wb in zip(na.weights, nb.weights):
-            np.testing.assert_array_equal(wa, wb)
-    init = train_mlps(X, y, hidden, 0.05, 0, train_indices=tr, seed=5)
-    for n0, n1, ix in zip(init, a, tr):
-        e0 = np.mean((n0.predict(X[ix]) - y[ix]) ** 2)
-        e1 = np.mean((n1.predict(X[ix]) - y[ix]) ** 2)
-        assert e1 < 0.2 * e0
-    assert [n.hidden_layer_sizes for n in a] == hidden  # true shapes, no padding
-
-
-def test_trainer_bad_input():
-    X = np.zeros((5, 2))
-    with pytest.raises(ValueError, match="learning rates"):
-        train_mlps(X, np.zeros(5), [(3,)], -0.1, 10)
-    with pytest.raises(ValueError, match="output_activation"):
-        train_mlps(X, np.zeros(5), [(3,)], 0.1, 10, output_activation="tanh")
-    with pytest.raises(ValueError, match="y must have shape"):
-        train_mlps(X, np.zeros(4), [(3,)], 0.1, 10)
+from railviz.testing import synthetic_study_table
 
 
 # --------------------------------------------------------------------------------------------

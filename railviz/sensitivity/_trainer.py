@@ -2,10 +2,18 @@
 
 All networks of an analysis are packed into padded arrays (at most ``max(n_inputs, 9)`` units
 per layer, four weight layers) and trained by one compiled numba kernel per batch of networks;
-the batches run on a thread pool (the kernel releases the GIL). Inside a network the training
-cases sit in the SIMD lanes (padded to a multiple of 4 with zero-weight cases), so the tiny
-matrix products vectorise; the sigmoid uses a polynomial exponential with the power of two
-built from the exponent bits (absolute error < 3e-15), because numba's ``math.exp`` is not
+the batches run on a thread pool (the kernel releases the GIL), the most expensive first. Inside
+a network the training cases sit in the SIMD lanes (padded to a multiple of 8 with zero-weight
+cases), so the tiny matrix products vectorise; for layers at most 9 units wide the sums over
+units are written out, so that their terms stay in registers.
+
+The forward and backward passes run in float32 by default (eight cases per AVX2 instruction
+instead of four): the data are normalised to [0, 1], the weights are of order one, and a sum of
+58 products carries a relative error of about 1e-7, far below what the admissibility ranges
+resolve. The weights and their momentum stay float64, so that small late updates are not lost to
+rounding; with ``precision="float64"`` the trainer reproduces scikit-learn to round-off. The
+sigmoid uses a polynomial exponential with the power of two built from the exponent bits
+(absolute error < 2e-7 in float32, < 3e-15 in float64), because numba's ``math.exp`` is not
 vectorised on this platform (no SVML). The networks are independent, so results do not depend
 on the number of threads or the batch layout. Reductions are reassociated for SIMD
 (``fastmath`` without finite-math assumptions), so the last bits may differ between CPU types;
@@ -27,11 +35,11 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 from llvmlite import ir as llvm_ir
-from numba.extending import intrinsic
+from numba.extending import intrinsic, overload
 
 from railviz._validation import check_integer
 
-__all__ = ["MLP", "glorot_init", "train_mlps", "MAX_ITERATIONS", "MAX_NETWORKS"]
+__all__ = ["MLP", "glorot_init", "train_mlps", "MAX_ITERATIONS", "MAX_NETWORKS", "PRECISIONS"]
 
 #: Most iterations (epochs) per network: five times the paper's 200 000. Beyond that one
 #: ensemble of 60 networks takes hours on a small machine, and the networks have long converged.
@@ -41,6 +49,8 @@ MAX_ITERATIONS = 1_000_000
 MAX_NETWORKS = 1000
 #: Most networks in one call of :func:`train_mlps` (all outputs and calibration cases together).
 MAX_NETWORKS_TOTAL = 20_000
+#: Arithmetic of the forward and backward passes :func:`train_mlps` offers.
+PRECISIONS = ("float32", "float64")
 #: Widest hidden layer and most hidden layers the trainer accepts (the paper: 9 and 3).
 MAX_HIDDEN_UNITS = 64
 MAX_HIDDEN_LAYERS = 5
@@ -91,28 +101,39 @@ def glorot_init(layer_units: Sequence[int], rng: np.random.Generator) -> tuple[l
     return weights, biases
 
 
-# numba kernel ---------------------------------------------------------------------------------
+# numba kernels --------------------------------------------------------------------------------
 # No 'nnan'/'ninf': a diverging network must show up as NaN, not be optimised away.
 _FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
+_JIT = dict(fastmath=_FASTMATH, error_model="numpy", cache=True)
 _LOG2E = 1.4426950408889634
 _LN2 = 0.6931471805599453
 _C3, _C4, _C5, _C6, _C7 = (1.0 / math.factorial(k) for k in range(3, 8))
 _C8, _C9, _C10, _C11 = (1.0 / math.factorial(k) for k in range(8, 12))
+# the same in float32 (numba types module-level numpy scalars as constants of their type)
+_ONE_32, _HALF_32, _CLIP_32, _LOG2E_32 = (np.float32(c) for c in (1.0, 0.5, 40.0, _LOG2E))
+_LN2_HI_32, _LN2_LO_32 = np.float32(0.693359375), np.float32(_LN2 - 0.693359375)
+_D3, _D4, _D5, _D6, _D7 = (np.float32(1.0 / math.factorial(k)) for k in range(3, 8))
 
 
-@intrinsic
-def _int64_bits_as_float64(typingctx, x):
-    """Reinterpret the bits of an int64 as a float64 (vectorises; used to build 2**k)."""
-    sig = nb.types.float64(nb.types.int64)
+def _bitcast(from_type, to_type, to_llvm):
+    """An intrinsic that reinterprets the bits of an integer as a float (vectorises)."""
 
-    def codegen(context, builder, signature, args):
-        return builder.bitcast(args[0], llvm_ir.DoubleType())
+    @intrinsic
+    def bits_as_float(typingctx, x):
+        def codegen(context, builder, signature, args):
+            return builder.bitcast(args[0], to_llvm)
 
-    return sig, codegen
+        return to_type(from_type), codegen
+
+    return bits_as_float
 
 
-@nb.njit(inline="always", fastmath=_FASTMATH, error_model="numpy", cache=True)
-def _sigmoid(z):
+_int64_bits_as_float64 = _bitcast(nb.types.int64, nb.types.float64, llvm_ir.DoubleType())
+_int32_bits_as_float32 = _bitcast(nb.types.int32, nb.types.float32, llvm_ir.FloatType())
+
+
+@nb.njit(inline="always", **_JIT)
+def _sigmoid64(z):
     # exp(x), x = -z clipped to [-40, 40] (where the logistic function is 1 - 4e-18 or 4e-18):
     # x = k ln2 + r with |r| <= ln2 / 2, exp(r) by its Taylor polynomial to r^11 (relative
     # error < 7e-15), 2^k from the exponent bits. Absolute error of the result < 3e-15.
@@ -125,222 +146,203 @@ def _sigmoid(z):
     return 1.0 / (1.0 + e)
 
 
-@nb.njit(nogil=True, fastmath=_FASTMATH, error_model="numpy", cache=True)
-def _train_one_any(X, y, m, sizes, n_layers, W, B, lr, momentum, iterations, sigmoid_output,
-               A, D, GW, GB, VW, VB):
-    """Full-batch gradient descent with momentum on one network, any layer width (padded arrays)."""
-    S = X.shape[1]
-    L = n_layers
-    n_in = sizes[0]
-    VW[:] = 0.0
-    VB[:] = 0.0
-    for i in range(n_in):
-        for s in range(S):
-            A[0, i, s] = X[i, s]
-    for _ in range(iterations):
-        # forward pass
-        for l in range(L):
-            nin = sizes[l]
-            nout = sizes[l + 1]
-            squash = (l < L - 1) or sigmoid_output
-            for j in range(nout):
-                bj = B[l, j]
-                for s in range(S):
-                    A[l + 1, j, s] = bj
-                for i in range(nin):
-                    w = W[l, i, j]
-                    for s in range(S):
-                        A[l + 1, j, s] += w * A[l, i, s]
-                if squash:
-                    for s in range(S):
-                        A[l + 1, j, s] = _sigmoid(A[l + 1, j, s])
-        # output delta of the loss 0.5 * sum_s m_s (p_s - y_s)^2 with m_s = 1 / n_train
-        for s in range(S):
-            p = A[L, 0, s]
-            d = (p - y[s]) * m[s]
-            if sigmoid_output:
-                d *= p * (1.0 - p)
-            D[L, 0, s] = d
-        # backward pass: gradients of layer l and the delta of its input units
-        for l in range(L - 1, -1, -1):
-            nin = sizes[l]
-            nout = sizes[l + 1]
+@nb.njit(inline="always", **_JIT)
+def _sigmoid32(z):
+    # As _sigmoid64 in float32 arithmetic: ln2 split in two so that k ln2 is exact, Taylor
+    # polynomial to r^7 (relative error < 2e-8). Absolute error of the result < 2e-7.
+    x = min(max(-z, -_CLIP_32), _CLIP_32)
+    k = np.floor(x * _LOG2E_32 + _HALF_32)
+    r = (x - k * _LN2_HI_32) - k * _LN2_LO_32
+    p = _ONE_32 + r * (_ONE_32 + r * (_HALF_32 + r * (_D3 + r * (_D4 + r * (_D5 + r * (
+        _D6 + r * _D7))))))
+    e = p * _int32_bits_as_float32((np.int32(k) + np.int32(127)) << np.int32(23))
+    return _ONE_32 / (_ONE_32 + e)
+
+
+def _logistic(z):  # pragma: no cover - only its compiled forms below run
+    """Logistic function ``1 / (1 + exp(-z))`` in the precision of ``z`` (compiled code)."""
+    raise NotImplementedError
+
+
+@overload(_logistic)
+def _logistic_of(z):
+    if z == nb.types.float32:
+        return lambda z: _sigmoid32(z)
+    return lambda z: _sigmoid64(z)
+
+
+# The passes below work on one network. Layout: A, D (max_l + 1, max_w, S) activations and
+# deltas (row l = units of layer l, training cases in the last axis, the SIMD lanes); Wc
+# (max_l, max_w, max_w) and Bc (max_l, max_w) the weights in the arithmetic's precision; GW,
+# GB their gradients. Units beyond a layer's width hold zeros throughout.
+
+@nb.njit(inline="always", **_JIT)
+def _forward_any(A, Wc, Bc, l, nin, nout):
+    """Net input of the units of layer l + 1, any width."""
+    for j in range(nout):
+        bj = Bc[l, j]
+        for s in range(A.shape[2]):
+            A[l + 1, j, s] = bj
+        for i in range(nin):
+            w = Wc[l, i, j]
+            for s in range(A.shape[2]):
+                A[l + 1, j, s] += w * A[l, i, s]
+
+
+@nb.njit(inline="always", **_JIT)
+def _forward_w9(A, Wc, Bc, l, nout):
+    """As :func:`_forward_any` for a fan-in of at most 9 units, the sum written out (the nine
+    weights stay in registers; padding units add zeros)."""
+    for j in range(nout):
+        bj = Bc[l, j]
+        w0, w1, w2, w3, w4, w5, w6, w7, w8 = (Wc[l, 0, j], Wc[l, 1, j], Wc[l, 2, j], Wc[l, 3, j],
+                                              Wc[l, 4, j], Wc[l, 5, j], Wc[l, 6, j], Wc[l, 7, j],
+                                              Wc[l, 8, j])
+        for s in range(A.shape[2]):
+            A[l + 1, j, s] = (bj + w0 * A[l, 0, s] + w1 * A[l, 1, s] + w2 * A[l, 2, s]
+                              + w3 * A[l, 3, s] + w4 * A[l, 4, s] + w5 * A[l, 5, s]
+                              + w6 * A[l, 6, s] + w7 * A[l, 7, s] + w8 * A[l, 8, s])
+
+
+@nb.njit(inline="always", **_JIT)
+def _squash(A, l, nout):
+    """Logistic activation of the units of layer l, in place."""
+    for j in range(nout):
+        for s in range(A.shape[2]):
+            A[l, j, s] = _logistic(A[l, j, s])
+
+
+@nb.njit(inline="always", **_JIT)
+def _output_delta(A, D, y, m, L, sigmoid_output):
+    """Delta of the output unit for the loss ``0.5 * sum_s m_s (p_s - y_s)^2``, m_s = 1/n_train."""
+    for s in range(A.shape[2]):
+        p = A[L, 0, s]
+        d = (p - y[s]) * m[s]
+        if sigmoid_output:
+            d *= p - p * p
+        D[L, 0, s] = d
+
+
+@nb.njit(inline="always", **_JIT)
+def _bias_gradient(D, GB, l, nout, zero):
+    for j in range(nout):
+        g = zero
+        for s in range(D.shape[2]):
+            g += D[l + 1, j, s]
+        GB[l, j] = g
+
+
+@nb.njit(inline="always", **_JIT)
+def _backward_any(A, D, Wc, GW, l, nin, nout, zero):
+    """Weight gradients of layer l and, for l > 0, the deltas of its units; any width."""
+    if l > 0:
+        for i in range(nin):
+            for s in range(A.shape[2]):
+                D[l, i, s] = zero
+    for j in range(nout):
+        for i in range(nin):
+            g = zero
+            for s in range(A.shape[2]):
+                g += A[l, i, s] * D[l + 1, j, s]
+            GW[l, i, j] = g
             if l > 0:
-                for i in range(nin):
-                    for s in range(S):
-                        D[l, i, s] = 0.0
-            for j in range(nout):
-                g = 0.0
-                for s in range(S):
-                    g += D[l + 1, j, s]
-                GB[l, j] = g
-                for i in range(nin):
-                    g = 0.0
-                    for s in range(S):
-                        g += A[l, i, s] * D[l + 1, j, s]
-                    GW[l, i, j] = g
-                    if l > 0:
-                        w = W[l, i, j]
-                        for s in range(S):
-                            D[l, i, s] += w * D[l + 1, j, s]
-            if l > 0:
-                for i in range(nin):
-                    for s in range(S):
-                        a = A[l, i, s]
-                        D[l, i, s] *= a * (1.0 - a)
-        # classical momentum: v <- mu v - lr g ; w <- w + v
-        for l in range(L):
-            nin = sizes[l]
-            nout = sizes[l + 1]
-            for i in range(nin):
-                for j in range(nout):
-                    v = momentum * VW[l, i, j] - lr * GW[l, i, j]
-                    VW[l, i, j] = v
-                    W[l, i, j] += v
-            for j in range(nout):
-                v = momentum * VB[l, j] - lr * GB[l, j]
-                VB[l, j] = v
-                B[l, j] += v
+                w = Wc[l, i, j]
+                for s in range(A.shape[2]):
+                    D[l, i, s] += w * D[l + 1, j, s]
+    if l > 0:
+        for i in range(nin):
+            for s in range(A.shape[2]):
+                a = A[l, i, s]
+                D[l, i, s] *= a - a * a
 
 
-@nb.njit(nogil=True, fastmath=_FASTMATH, error_model="numpy", cache=True)
-def _train_one_w9(X, y, m, sizes, n_layers, W, B, lr, momentum, iterations, sigmoid_output,
-                  A, D, GW, GB, VW, VB):
-    """As :func:`_train_one_any` for layers at most 9 units wide (the paper's networks).
+@nb.njit(inline="always", **_JIT)
+def _backward_w9(A, D, Wc, GW, l, nin, zero):
+    """As :func:`_backward_any` for a fan-out of at most 9 units, the sums written out: nine
+    gradient accumulators in registers over the cases, then the deltas."""
+    for i in range(nin):
+        g0 = g1 = g2 = g3 = g4 = g5 = g6 = g7 = g8 = zero
+        for s in range(A.shape[2]):
+            a = A[l, i, s]
+            g0 += a * D[l + 1, 0, s]
+            g1 += a * D[l + 1, 1, s]
+            g2 += a * D[l + 1, 2, s]
+            g3 += a * D[l + 1, 3, s]
+            g4 += a * D[l + 1, 4, s]
+            g5 += a * D[l + 1, 5, s]
+            g6 += a * D[l + 1, 6, s]
+            g7 += a * D[l + 1, 7, s]
+            g8 += a * D[l + 1, 8, s]
+        GW[l, i, 0], GW[l, i, 1], GW[l, i, 2], GW[l, i, 3], GW[l, i, 4] = g0, g1, g2, g3, g4
+        GW[l, i, 5], GW[l, i, 6], GW[l, i, 7], GW[l, i, 8] = g5, g6, g7, g8
+    if l == 0:
+        return
+    for i in range(nin):
+        w0, w1, w2, w3, w4, w5, w6, w7, w8 = (Wc[l, i, 0], Wc[l, i, 1], Wc[l, i, 2], Wc[l, i, 3],
+                                              Wc[l, i, 4], Wc[l, i, 5], Wc[l, i, 6], Wc[l, i, 7],
+                                              Wc[l, i, 8])
+        for s in range(A.shape[2]):
+            a = A[l, i, s]
+            D[l, i, s] = (w0 * D[l + 1, 0, s] + w1 * D[l + 1, 1, s] + w2 * D[l + 1, 2, s]
+                          + w3 * D[l + 1, 3, s] + w4 * D[l + 1, 4, s] + w5 * D[l + 1, 5, s]
+                          + w6 * D[l + 1, 6, s] + w7 * D[l + 1, 7, s]
+                          + w8 * D[l + 1, 8, s]) * (a - a * a)
 
-    Every sum over the units of a layer is written out over 9 terms, so that the compiler keeps
-    the partial sums in SIMD registers; units beyond a layer's width hold zeros (A, D rows are
-    zeroed here and never written, padded weights are zero), so they add nothing. About three
-    times faster than the generic kernel.
+
+@nb.njit(inline="always", **_JIT)
+def _momentum_step(W, B, work, sizes, n_layers, lr, momentum):
+    """Classical momentum on the float64 weights, ``v <- mu v - lr g``, ``w <- w + v``; the copies
+    the passes use (Wc, Bc, in the arithmetic's precision) follow."""
+    _, _, Wc, Bc, GW, GB, VW, VB = work
+    for l in range(n_layers):
+        for i in range(sizes[l]):
+            for j in range(sizes[l + 1]):
+                v = momentum * VW[l, i, j] - lr * GW[l, i, j]
+                VW[l, i, j] = v
+                W[l, i, j] += v
+                Wc[l, i, j] = W[l, i, j]
+        for j in range(sizes[l + 1]):
+            v = momentum * VB[l, j] - lr * GB[l, j]
+            VB[l, j] = v
+            B[l, j] += v
+            Bc[l, j] = B[l, j]
+
+
+@nb.njit(nogil=True, **_JIT)
+def _train_one(X, y, m, sizes, n_layers, W, B, lr, momentum, iterations, sigmoid_output, work):
+    """Full-batch gradient descent with classical momentum on one network, in place.
+
+    X (max_w, S) transposed training inputs, y, m (S) targets and case weights (0 for padding),
+    in the arithmetic's precision; W, B the float64 weights; ``work`` = (A, D, Wc, Bc, GW, GB,
+    VW, VB). Padded arrays 9 units wide select the written-out passes.
     """
-    S = X.shape[1]
-    L = n_layers
-    n_in = sizes[0]
+    A, D, Wc, Bc, GW, GB, VW, VB = work
+    unrolled = A.shape[1] == 9
+    zero = np.zeros(1, A.dtype)[0]  # the arithmetic's zero, so that no sum is promoted
+    A[:] = zero
+    D[:] = zero
     VW[:] = 0.0
     VB[:] = 0.0
-    A[:] = 0.0
-    D[:] = 0.0
-    for i in range(n_in):
-        for s in range(S):
-            A[0, i, s] = X[i, s]
+    Wc[:] = W
+    Bc[:] = B
+    A[0, : sizes[0]] = X[: sizes[0]]
+    L = n_layers
     for _ in range(iterations):
-        # forward pass
         for l in range(L):
-            nout = sizes[l + 1]
-            squash = (l < L - 1) or sigmoid_output
-            for j in range(nout):
-                bj = B[l, j]
-                w0 = W[l, 0, j]
-                w1 = W[l, 1, j]
-                w2 = W[l, 2, j]
-                w3 = W[l, 3, j]
-                w4 = W[l, 4, j]
-                w5 = W[l, 5, j]
-                w6 = W[l, 6, j]
-                w7 = W[l, 7, j]
-                w8 = W[l, 8, j]
-                if squash:
-                    for s in range(S):
-                        A[l + 1, j, s] = _sigmoid(
-                            bj + w0 * A[l, 0, s] + w1 * A[l, 1, s] + w2 * A[l, 2, s]
-                            + w3 * A[l, 3, s] + w4 * A[l, 4, s] + w5 * A[l, 5, s]
-                            + w6 * A[l, 6, s] + w7 * A[l, 7, s] + w8 * A[l, 8, s])
-                else:
-                    for s in range(S):
-                        A[l + 1, j, s] = (
-                            bj + w0 * A[l, 0, s] + w1 * A[l, 1, s] + w2 * A[l, 2, s]
-                            + w3 * A[l, 3, s] + w4 * A[l, 4, s] + w5 * A[l, 5, s]
-                            + w6 * A[l, 6, s] + w7 * A[l, 7, s] + w8 * A[l, 8, s])
-        # output delta of the loss 0.5 * sum_s m_s (p_s - y_s)^2 with m_s = 1 / n_train
-        for s in range(S):
-            p = A[L, 0, s]
-            d = (p - y[s]) * m[s]
-            if sigmoid_output:
-                d *= p * (1.0 - p)
-            D[L, 0, s] = d
-        # backward pass
-        for l in range(L - 1, -1, -1):
-            nin = sizes[l]
-            nout = sizes[l + 1]
-            for j in range(nout):
-                g = 0.0
-                for s in range(S):
-                    g += D[l + 1, j, s]
-                GB[l, j] = g
-            if nout == 1:
-                for i in range(nin):
-                    g = 0.0
-                    for s in range(S):
-                        g += A[l, i, s] * D[l + 1, 0, s]
-                    GW[l, i, 0] = g
-                if l > 0:
-                    for i in range(nin):
-                        w = W[l, i, 0]
-                        for s in range(S):
-                            a = A[l, i, s]
-                            D[l, i, s] = w * D[l + 1, 0, s] * a * (1.0 - a)
+            if unrolled:
+                _forward_w9(A, Wc, Bc, l, sizes[l + 1])
             else:
-                for i in range(nin):
-                    g0 = 0.0
-                    g1 = 0.0
-                    g2 = 0.0
-                    g3 = 0.0
-                    g4 = 0.0
-                    g5 = 0.0
-                    g6 = 0.0
-                    g7 = 0.0
-                    g8 = 0.0
-                    for s in range(S):
-                        a = A[l, i, s]
-                        g0 += a * D[l + 1, 0, s]
-                        g1 += a * D[l + 1, 1, s]
-                        g2 += a * D[l + 1, 2, s]
-                        g3 += a * D[l + 1, 3, s]
-                        g4 += a * D[l + 1, 4, s]
-                        g5 += a * D[l + 1, 5, s]
-                        g6 += a * D[l + 1, 6, s]
-                        g7 += a * D[l + 1, 7, s]
-                        g8 += a * D[l + 1, 8, s]
-                    GW[l, i, 0] = g0
-                    GW[l, i, 1] = g1
-                    GW[l, i, 2] = g2
-                    GW[l, i, 3] = g3
-                    GW[l, i, 4] = g4
-                    GW[l, i, 5] = g5
-                    GW[l, i, 6] = g6
-                    GW[l, i, 7] = g7
-                    GW[l, i, 8] = g8
-                if l > 0:
-                    for i in range(nin):
-                        w0 = W[l, i, 0]
-                        w1 = W[l, i, 1]
-                        w2 = W[l, i, 2]
-                        w3 = W[l, i, 3]
-                        w4 = W[l, i, 4]
-                        w5 = W[l, i, 5]
-                        w6 = W[l, i, 6]
-                        w7 = W[l, i, 7]
-                        w8 = W[l, i, 8]
-                        for s in range(S):
-                            a = A[l, i, s]
-                            D[l, i, s] = (
-                                w0 * D[l + 1, 0, s] + w1 * D[l + 1, 1, s] + w2 * D[l + 1, 2, s]
-                                + w3 * D[l + 1, 3, s] + w4 * D[l + 1, 4, s]
-                                + w5 * D[l + 1, 5, s] + w6 * D[l + 1, 6, s]
-                                + w7 * D[l + 1, 7, s] + w8 * D[l + 1, 8, s]) * a * (1.0 - a)
-        # classical momentum: v <- mu v - lr g ; w <- w + v
-        for l in range(L):
-            nin = sizes[l]
-            nout = sizes[l + 1]
-            for i in range(nin):
-                for j in range(nout):
-                    v = momentum * VW[l, i, j] - lr * GW[l, i, j]
-                    VW[l, i, j] = v
-                    W[l, i, j] += v
-            for j in range(nout):
-                v = momentum * VB[l, j] - lr * GB[l, j]
-                VB[l, j] = v
-                B[l, j] += v
+                _forward_any(A, Wc, Bc, l, sizes[l], sizes[l + 1])
+            if l < L - 1 or sigmoid_output:
+                _squash(A, l + 1, sizes[l + 1])
+        _output_delta(A, D, y, m, L, sigmoid_output)
+        for l in range(L - 1, -1, -1):
+            _bias_gradient(D, GB, l, sizes[l + 1], zero)
+            if unrolled and sizes[l + 1] > 1:
+                _backward_w9(A, D, Wc, GW, l, sizes[l], zero)
+            else:
+                _backward_any(A, D, Wc, GW, l, sizes[l], sizes[l + 1], zero)
+        _momentum_step(W, B, work, sizes, L, lr, momentum)
 
 
 @nb.njit(nogil=True, cache=True)
@@ -348,25 +350,20 @@ def _train_batch(X, Y, M, sizes, n_layers, W, B, lr, iterations, momentum, sigmo
     """Train the networks of one batch in place.
 
     X (n_b, max_w, S) transposed training inputs; Y, M (n_b, S) targets and case weights (0 for
-    padding); sizes (n_b, max_l + 1) units per layer (0 beyond the output); n_layers (n_b,)
-    weight layers; W (n_b, max_l, max_w, max_w); B (n_b, max_l, max_w); lr, iterations (n_b,).
-    ``max_w == 9`` selects the unrolled kernel.
+    padding), all three in the arithmetic's precision (float32 or float64); sizes (n_b,
+    max_l + 1) units per layer (0 beyond the output); n_layers (n_b,) weight layers; W (n_b,
+    max_l, max_w, max_w), B (n_b, max_l, max_w) float64; lr, iterations (n_b,).
+    ``max_w == 9`` selects the written-out passes.
     """
     n_b, max_w, S = X.shape
     max_l = W.shape[1]
-    A = np.zeros((max_l + 1, max_w, S))
-    D = np.zeros((max_l + 1, max_w, S))
-    GW = np.zeros((max_l, max_w, max_w))
-    GB = np.zeros((max_l, max_w))
-    VW = np.zeros((max_l, max_w, max_w))
-    VB = np.zeros((max_l, max_w))
+    work = (np.zeros((max_l + 1, max_w, S), X.dtype), np.zeros((max_l + 1, max_w, S), X.dtype),
+            np.zeros((max_l, max_w, max_w), X.dtype), np.zeros((max_l, max_w), X.dtype),
+            np.zeros((max_l, max_w, max_w), X.dtype), np.zeros((max_l, max_w), X.dtype),
+            np.zeros((max_l, max_w, max_w)), np.zeros((max_l, max_w)))
     for k in range(n_b):
-        if max_w == 9:
-            _train_one_w9(X[k], Y[k], M[k], sizes[k], n_layers[k], W[k], B[k], lr[k], momentum,
-                          iterations[k], sigmoid_output, A, D, GW, GB, VW, VB)
-        else:
-            _train_one_any(X[k], Y[k], M[k], sizes[k], n_layers[k], W[k], B[k], lr[k], momentum,
-                           iterations[k], sigmoid_output, A, D, GW, GB, VW, VB)
+        _train_one(X[k], Y[k], M[k], sizes[k], n_layers[k], W[k], B[k], lr[k], momentum,
+                   iterations[k], sigmoid_output, work)
 
 
 def _default_threads() -> int:
@@ -392,6 +389,7 @@ def train_mlps(
     batch_size: int = 4,
     progress=None,
     kernel: str = "auto",
+    precision: str = "float32",
 ) -> list[MLP]:
     """Train many small networks together by full-batch gradient descent with momentum.
 
@@ -423,6 +421,12 @@ def train_mlps(
     kernel : {"auto", "generic"}
         ``"auto"`` uses the unrolled kernel when no layer is wider than 9 units (inputs
         included); ``"generic"`` forces the general one (for testing).
+    precision : {"float32", "float64"}
+        Arithmetic of the forward and backward passes (activations, deltas, gradients). The
+        weights and their momentum are float64 in both, so that small late updates are not
+        lost to rounding. ``"float32"`` (the default) is about twice as fast: eight training
+        cases per SIMD instruction instead of four. ``"float64"`` reproduces scikit-learn to
+        round-off (see Notes).
 
     Returns
     -------
@@ -435,10 +439,16 @@ def train_mlps(
     ``MLPRegressor``; with ``output_activation="linear"`` and the same initial weights the result
     equals ``MLPRegressor(solver="sgd", momentum=mu, nesterovs_momentum=False,
     batch_size=n_train, activation="logistic", alpha=0, learning_rate_init=lr, shuffle=False)``
-    trained for the same number of epochs, to round-off.
+    trained for the same number of epochs, to round-off with ``precision="float64"``. With
+    ``"float32"`` the gradients carry relative errors of about 1e-7, and on the paper's problem
+    size the trained predictions stay within about 1e-7 of the float64 ones over tens of
+    thousands of epochs (gradient descent contracts to the same valley); the errors and
+    contributions of a whole ensemble agree statistically (``docs/sensitivity.md``).
     """
     X, Y, sizes_list, lrs, its = _check_training_input(
         X, y, hidden_layer_sizes, learning_rates, iterations, output_activation, kernel)
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision must be one of {list(PRECISIONS)}, got {precision!r}")
     n_net = len(sizes_list)
     if n_net == 0:
         return []
@@ -455,7 +465,8 @@ def train_mlps(
             initial.append(MLP(tuple(w), tuple(b), output_activation))
     if len(initial) != n_net:
         raise ValueError("initial must hold one network per entry of hidden_layer_sizes")
-    packed = _pack(X, Y, sizes_list, train_indices, initial, generic=kernel == "generic")
+    packed = _pack(X, Y, sizes_list, train_indices, initial, generic=kernel == "generic",
+                   dtype=np.dtype(precision))
     Wp, Bp = packed["W"], packed["B"]
 
     # cost ~ iterations x (weights + units); longest batches first for good load balance
@@ -534,7 +545,7 @@ def _check_training_input(X, y, hidden_layer_sizes, learning_rates, iterations,
     return X, Y, sizes_list, lrs, its
 
 
-def _pack(X, Y, sizes_list, train_indices, initial, *, generic: bool) -> dict:
+def _pack(X, Y, sizes_list, train_indices, initial, *, generic: bool, dtype) -> dict:
     """Padded arrays of all networks (see :func:`_train_batch` for the layout)."""
     n_cases, n_in = X.shape
     n_net = len(sizes_list)
@@ -543,8 +554,9 @@ def _pack(X, Y, sizes_list, train_indices, initial, *, generic: bool) -> dict:
     if max_w <= 9 and not generic:
         max_w = 9  # the unrolled kernel (padding units hold zeros)
     n_train_max = max(len(ix) for ix in train_indices)
-    S = max(4, -(-n_train_max // 4) * 4)  # whole AVX2 vectors of 4 doubles: 58 cases -> 60
-    p = dict(X=np.zeros((n_net, max_w, S)), Y=np.zeros((n_net, S)), M=np.zeros((n_net, S)),
+    S = max(8, -(-n_train_max // 8) * 8)  # whole AVX2 vectors of 8 floats: 58 cases -> 64
+    p = dict(X=np.zeros((n_net, max_w, S), dtype), Y=np.zeros((n_net, S), dtype),
+             M=np.zeros((n_net, S), dtype),
              sizes=np.zeros((n_net, max_l + 1), dtype=np.int64),
              n_layers=np.zeros(n_net, dtype=np.int64),
              W=np.zeros((n_net, max_l, max_w, max_w)), B=np.zeros((n_net, max_l, max_w)))

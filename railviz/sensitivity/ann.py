@@ -72,22 +72,10 @@ from ._ensemble import (
     run_ensembles,
 )
 from ._trainer import MAX_ITERATIONS, MAX_NETWORKS, MLP, train_mlps
-from ._vocabulary import (
-    ABSOLUTE_OUTPUTS,
-    CONFOUNDED_PAIRS,
-    DYNAMIC_OUTPUTS,
-    FACTORS,
-    GROUPS,
-    INPUT_LABELS,
-    INPUT_SYMBOLS,
-    INPUTS,
-    INPUTS_OF_FACTOR,
-    OUTPUT_LABELS,
-    OUTPUT_SETS,
-    OUTPUT_SYMBOLS,
-    OUTPUTS,
-    prepare_table,
-    resolve_outputs,
+from ._vocabulary import (  # re-exported: the vocabulary of the analysis
+    ABSOLUTE_OUTPUTS, CONFOUNDED_PAIRS, DYNAMIC_OUTPUTS, FACTORS, GROUPS, INPUT_LABELS,
+    INPUT_SYMBOLS, INPUTS, INPUTS_OF_FACTOR, OUTPUT_LABELS, OUTPUT_SETS, OUTPUT_SYMBOLS, OUTPUTS,
+    prepare_table, resolve_outputs,
 )
 from .calibration import calibration_targets, condense_calibration
 
