@@ -73,6 +73,8 @@ def main(argv=None) -> int:
                     help="training epochs (100000 200000)")
     ap.add_argument("--sobol-base", type=int, default=None, help="Sobol base samples (512)")
     ap.add_argument("--threads", type=int, default=None)
+    ap.add_argument("--precision", choices=("float32", "float64"), default="float32",
+                    help="arithmetic of the ANN training passes (float32)")
     ap.add_argument("--simulator", action="store_true",
                     help="time the Sobol analysis on the simulator (railviz.sensitivity.simulator_sobol)")
     ap.add_argument("--jobs", type=int, default=-1, help="parallel simulator runs (-1: all cores)")
@@ -97,7 +99,7 @@ def main(argv=None) -> int:
     # compile the kernels first, so that the timing is the training itself
     t0 = _clock()
     ann_sensitivity(table, outputs=("contact_force_increment_N",), n_networks=2,
-                    iterations=(2, 2), calibrate=False)
+                    iterations=(2, 2), calibrate=False, precision=args.precision)
     w, _ = _since(t0)
     print(f"numba kernels ready (compile or cache load): {w:.1f} s")
 
@@ -106,16 +108,17 @@ def main(argv=None) -> int:
         t0 = _clock()
         outputs = None if not calibrate else ("contact_force_increment_N",)
         ann = ann_sensitivity(table, outputs=outputs, n_networks=n_net, iterations=iters, seed=0,
-                              progress=not args.quick, n_threads=args.threads, calibrate=calibrate)
+                              progress=not args.quick, n_threads=args.threads, calibrate=calibrate,
+                              precision=args.precision)
         w, c = _since(t0)
         nets = ann.networks
         n_trained = len(nets) * (6 if calibrate else 1)  # one output and 5 calibration ensembles
         epochs = int(nets["iterations"].sum()) * (6 if calibrate else 1)
-        print(f"ANN {label} ({source}): {n_trained} networks, {iters[0]}-{iters[1]} iterations "
-              f"(~{epochs:.3g} network-epochs): wall {w:.1f} s, CPU {c:.1f} s "
-              f"(two idle cores: ~{c / 2:.0f} s), {1e6 * c / max(epochs, 1):.2f} us CPU per "
-              f"network-epoch; load average at start {load:.1f}; admissible "
-              f"{100 * ann.share_kept:.0f} %")
+        print(f"ANN {label} ({source}, {args.precision}): {n_trained} networks, {iters[0]}-"
+              f"{iters[1]} iterations (~{epochs:.3g} network-epochs): wall {w:.1f} s, CPU {c:.1f} s "
+              f"(two idle cores: ~{c / 2:.0f} s; the run got {c / max(w, 1e-9):.2f} cores), "
+              f"{1e6 * c / max(epochs, 1):.2f} us CPU per network-epoch; load average at start "
+              f"{load:.1f}, at end {os.getloadavg()[0]:.1f}; admissible {100 * ann.share_kept:.0f} %")
         if not calibrate and not args.quick and iters == (100_000, 200_000) and n_net == 60:
             print(f"  target <= 60 s wall: {'met' if w <= 60 else 'NOT met'} (wall), "
                   f"{'met' if c / 2 <= 60 else 'NOT met'} (CPU / 2)")

@@ -191,6 +191,8 @@ def test_bounds_are_checked_before_anything_else():
         train_mlps(np.zeros((4, 2)), np.zeros(4), [(3,)], 0.1, MAX_ITERATIONS + 1)
     with pytest.raises(ValueError, match="admissibility must be one of"):
         ann_sensitivity(None, admissibility="loose")
+    with pytest.raises(ValueError, match="precision must be one of"):
+        ann_sensitivity(None, precision="float16")
 
 
 def test_output_sets():

@@ -215,7 +215,7 @@ def _evaluate(name: str, plans: list, models: list, X: np.ndarray) -> _Ensemble:
 
 def run_ensembles(X: np.ndarray, targets: Sequence[EnsembleTarget], *, seed: int = 0,
                   n_test: int | None = None, progress: bool = False, n_threads: int | None = None,
-                  settings: Mapping | None = None) -> list:
+                  settings: Mapping | None = None, precision: str = "float32") -> list:
     """Train one ensemble per target on the same normalised inputs, all in one trainer call.
 
     Parameters
@@ -234,6 +234,8 @@ def run_ensembles(X: np.ndarray, targets: Sequence[EnsembleTarget], *, seed: int
         Training threads (default: the CPUs available).
     settings : mapping, optional
         Ensemble settings as returned by the internal validator (from :func:`ann_sensitivity`).
+    precision : {"float32", "float64"}
+        Arithmetic of the training passes (:func:`railviz.sensitivity.train_mlps`).
 
     Returns
     -------
@@ -258,7 +260,7 @@ def run_ensembles(X: np.ndarray, targets: Sequence[EnsembleTarget], *, seed: int
             [p["lr"] for p in plans], [p["its"] for p in plans], momentum=st["momentum"],
             output_activation=st["output_activation"], train_indices=[p["train"] for p in plans],
             initial=[p["init"] for p in plans], n_threads=n_threads,
-            progress=bar.update if bar is not None else None,
+            progress=bar.update if bar is not None else None, precision=precision,
         )
     finally:
         if bar is not None:

@@ -71,7 +71,7 @@ from ._ensemble import (
     ensemble_settings,
     run_ensembles,
 )
-from ._trainer import MAX_ITERATIONS, MAX_NETWORKS, MLP, train_mlps
+from ._trainer import MAX_ITERATIONS, MAX_NETWORKS, MLP, PRECISIONS, train_mlps
 from ._vocabulary import (  # re-exported: the vocabulary of the analysis
     ABSOLUTE_OUTPUTS, CONFOUNDED_PAIRS, DYNAMIC_OUTPUTS, FACTORS, GROUPS, INPUT_LABELS,
     INPUT_SYMBOLS, INPUTS, INPUTS_OF_FACTOR, OUTPUT_LABELS, OUTPUT_SETS, OUTPUT_SYMBOLS, OUTPUTS,
@@ -227,6 +227,7 @@ def ann_sensitivity(
     percentiles: tuple[float, float] = (5.0, 95.0),
     calibrate: bool = True,
     n_threads: int | None = None,
+    precision: str = "float32",
 ) -> AnnSensitivityResult:
     """The paper's ANN sensitivity analysis of a study table, with its calibration.
 
@@ -270,6 +271,10 @@ def ann_sensitivity(
         same design (about as many networks again as five outputs).
     n_threads : int, optional
         Worker threads for training.
+    precision : {"float32", "float64"}
+        Arithmetic of the training passes; the weights are float64 in both. ``"float32"`` is
+        about 2.5 times faster and gives the same tables to within the spread of the ensemble
+        (``docs/sensitivity.md``, "Speed"); ``"float64"`` reproduces scikit-learn's trainer.
 
     Returns
     -------
@@ -283,6 +288,8 @@ def ann_sensitivity(
             raise ValueError(f"admissibility must be one of {list(READINGS)} or an Admissibility, "
                              f"got {admissibility!r}")
         admissibility = READINGS[admissibility]
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision must be one of {list(PRECISIONS)}, got {precision!r}")
     st = ensemble_settings(n_networks, iterations, hidden_layers, hidden_units, learning_rate,
                             momentum, output_activation, min_group, min_share, percentiles)
     df = prepare_table(table, inputs, outputs)
@@ -290,7 +297,8 @@ def ann_sensitivity(
     targets = [EnsembleTarget(o, _scaled(df[o].to_numpy(dtype=float))) for o in outputs]
     cal_targets = calibration_targets(df, used, outputs[0], st["n_networks"], seed) if calibrate else []
     ensembles = run_ensembles(X, targets + cal_targets, seed=seed, n_test=n_test,
-                              progress=progress, n_threads=n_threads, settings=st)
+                              progress=progress, n_threads=n_threads, settings=st,
+                              precision=precision)
     tables = condense(ensembles[: len(targets)], used, st, admissibility)
     calibration = (condense_calibration(ensembles[len(targets):], used, st, admissibility)
                    if calibrate else None)
@@ -299,6 +307,7 @@ def ann_sensitivity(
         st, seed=seed, n_cases=n_cases,
         n_test=n_test if n_test is not None else max(3, int(round(n_cases * 6 / 64))),
         admissibility=admissibility, reading=admissibility.reading, inputs=tuple(used),
+        precision=precision,
         outputs=outputs, methods=METHODS, default_method=DEFAULT_METHOD,
         iteration="one full-batch epoch (gradient of 0.5*MSE over the training cases)",
         normalisation="divided by the maximum absolute value over the study",
