@@ -206,7 +206,7 @@ def group_bars(table, method: str = "garson", outputs: Sequence[str] | None = No
             if marks:
                 panel = panel * hv.Scatter(marks, xdim, ydim).opts(
                     marker="dash", size=40, line_width=2, color=_FLOOR_COLOR, backend="bokeh").opts(
-                    marker="_", s=900, color=_FLOOR_COLOR, edgecolors=_FLOOR_COLOR,
+                    marker="_", s=900, color=_FLOOR_COLOR,
                     linewidth=2, backend="matplotlib")
         panels.append(_style(hv, panel, f"{OUTPUT_SYMBOLS.get(out, out)}: groups "
                                         f"({_METHOD_TITLES.get(method, method)})", 420, 300))
