@@ -103,10 +103,25 @@ def test_known_drivers_found_through_the_runner(tmp_path):
     res = simulator_sobol(tmp_path, 32, seed=0, n_jobs=1, progress=False,
                           evaluate=fake_evaluate, num_resamples=100,
                           outputs=("contact_force_N",))
+    assert res.settings["estimator"] == "janon"
     assert res.ranking("contact_force_N")[:2] == ["speed_m_s", "subgrade_stiffness_N_m"]
     st = res.indices[res.indices["index"] == "ST"].set_index("input")
     others = st.drop(["speed_m_s", "subgrade_stiffness_N_m"])
     assert (others["value"] < 1e-12).all() and (others["high"] < 1e-12).all()
+    # the same records analysed again with each estimator, nothing run
+    for estimator in ("janon", "martinez", "saltelli"):
+        again = load_simulator_sobol(tmp_path, outputs=("contact_force_N",), estimator=estimator,
+                                     num_resamples=100)
+        assert again.settings["estimator"] == estimator
+        assert again.ranking("contact_force_N")[:2] == ["speed_m_s", "subgrade_stiffness_N_m"]
+    pd.testing.assert_frame_equal(
+        load_simulator_sobol(tmp_path, outputs=("contact_force_N",), num_resamples=100).indices,
+        res.indices)
+    with pytest.raises(ValueError, match="estimator must be one of"):
+        load_simulator_sobol(tmp_path, estimator="jansen")
+    with pytest.raises(ValueError, match="estimator must be one of"):
+        simulator_sobol(tmp_path / "new", 4, estimator="jansen", evaluate=fake_evaluate)
+    assert not (tmp_path / "new").exists()  # refused before anything is written
 
 
 def test_folder_with_other_settings_or_another_study_is_refused(tmp_path):

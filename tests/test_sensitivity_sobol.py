@@ -14,6 +14,7 @@ from railviz.sensitivity import (
     GROUPS,
     INPUTS,
     OUTPUTS,
+    SaltelliDesign,
     analyze_saltelli,
     check_sobol_sizes,
     factorial_sobol,
@@ -24,7 +25,7 @@ from railviz.sensitivity import (
     sobol_on_simulator,
 )
 from railviz.testing import synthetic_study_table
-from railviz.sensitivity.sobol import _case_terms, _weighted_indices
+from railviz.sensitivity.sobol import SOBOL_ESTIMATORS, _case_terms, _weighted_indices
 from railviz.testing import ISHIGAMI_PROBLEM as ISHIGAMI
 from railviz.testing import ishigami, ishigami_indices
 
@@ -32,13 +33,14 @@ S1_EXACT = ishigami_indices()["S1"]
 ST_EXACT = ishigami_indices()["ST"]
 
 
-@pytest.fixture(scope="module")
-def ishigami_result():
+@pytest.fixture(scope="module", params=SOBOL_ESTIMATORS)
+def ishigami_result(request):
     return sobol_on_simulator(ishigami, ISHIGAMI, n_base=2048, seed=1, outputs=("y",),
-                              num_resamples=500)
+                              num_resamples=500, estimator=request.param)
 
 
 def test_ishigami_indices_within_their_confidence_interval(ishigami_result):
+    assert ishigami_result.settings["estimator"] in SOBOL_ESTIMATORS
     d = ishigami_result.indices
     for name, exact in (("S1", S1_EXACT), ("ST", ST_EXACT)):
         row = d[d["index"] == name].set_index("input").loc[["x1", "x2", "x3"]]
@@ -282,14 +284,16 @@ def test_group_sobol_refuses_split_pairs_and_unknown_members():
         group_sobol(df, groups={"x": ("colour",)})
 
 
-def test_intervals_are_clipped_to_the_unit_interval():
-    # an output that depends on x1 only: the others' estimates scatter around 0 (some below),
-    # x1's around 1 (some above); the reported values and bounds stay in [0, 1]
+@pytest.mark.parametrize("estimator", SOBOL_ESTIMATORS)
+def test_intervals_are_clipped_to_the_unit_interval(estimator):
+    # outputs that depend on x1 only, plus noise: the others' estimates scatter around 0 (some
+    # below), x1's around 1; the reported values and bounds stay in [0, 1]
     prob = {"names": ["a", "b", "c"], "bounds": [[0, 1]] * 3}
     design = saltelli_design(prob, 64, seed=0)
     rng = np.random.default_rng(0)
-    y = design.inputs[:, 0] + 0.3 * rng.standard_normal(design.n_runs)  # noise: estimator scatter
-    res = analyze_saltelli(design, {"y": y}, num_resamples=200, seed=1)
+    ys = {f"y{j}": design.inputs[:, 0] + 0.3 * rng.standard_normal(design.n_runs)
+          for j in range(6)}  # noise: estimator scatter
+    res = analyze_saltelli(design, ys, num_resamples=200, seed=1, estimator=estimator)
     d = res.indices
     assert (d["estimate"] < 0).any()  # the raw estimates do leave [0, 1] ...
     assert ((d["value"] >= 0) & (d["value"] <= 1) & (d["low"] >= 0) & (d["high"] <= 1)).all()
@@ -317,3 +321,119 @@ def test_sizes_checked_before_allocating(n_base, resamples, message):
 def test_factorial_bootstrap_replicates_bounded():
     with pytest.raises(ValueError, match=r"n_bootstrap must be an integer in \[0, 100000\], got 200000"):
         factorial_sobol(_abc_table(), factors=("A", "B", "C"), outputs=("y",), n_bootstrap=200_000)
+
+
+# --------------------------------------------------------------------------------------------
+# the estimators: an index of exactly 1, a dominant index, honest bootstrap intervals
+# --------------------------------------------------------------------------------------------
+UNIT3 = {"names": ["a", "b", "c"], "bounds": [[-1.0, 1.0]] * 3}
+
+
+def _dominant(X, eps=0.05):
+    """a + eps b on uniforms: S1_a = ST_a = 1 / (1 + eps^2), S1_b = ST_b = eps^2 / (1 + eps^2)."""
+    return X[:, 0] + eps * X[:, 1]
+
+
+def test_index_of_exactly_one_has_an_interval_of_zero_width():
+    # y depends on a alone: f(AB_a) = f(B) and f(AB_b) = f(A) on every base sample, so the
+    # default estimators give S1 = ST = 1 for a, ST = 0 for the others, with no scatter at all
+    res = sobol_on_simulator(lambda X: np.sin(3 * X[:, 0]) + X[:, 0] ** 3, UNIT3, n_base=256,
+                             seed=0, outputs=("y",), num_resamples=200)
+    d = res.indices.set_index(["index", "input"])
+    for index in ("S1", "ST"):
+        assert d.loc[(index, "a"), "estimate"] == pytest.approx(1.0, abs=1e-12)
+        assert d.loc[(index, "a"), "half_width"] < 1e-10
+        assert d.loc[(index, "a"), "low"] == pytest.approx(1.0, abs=1e-10)
+    for item in ("b", "c"):
+        assert d.loc[("ST", item), "estimate"] == pytest.approx(0.0, abs=1e-12)
+        assert d.loc[("ST", item), "half_width"] < 1e-10
+    # SALib's estimators of the same runs keep a scatter of order 1 / sqrt(N) there
+    salib = sobol_on_simulator(lambda X: np.sin(3 * X[:, 0]) + X[:, 0] ** 3, UNIT3, n_base=256,
+                               seed=0, outputs=("y",), num_resamples=200, estimator="saltelli")
+    s = salib.indices.set_index(["index", "input"])
+    assert s.loc[("S1", "a"), "half_width"] > 0.02
+
+
+def test_dominant_index_interval_narrower_than_salibs_at_the_same_runs():
+    exact = 1.0 / (1.0 + 0.05**2)
+    design = saltelli_design(UNIT3, 1024, seed=3)
+    y = {"y": _dominant(design.inputs)}
+    new = analyze_saltelli(design, y, num_resamples=500, seed=0).indices.set_index(["index", "input"])
+    old = analyze_saltelli(design, y, num_resamples=500, seed=0,
+                           estimator="saltelli").indices.set_index(["index", "input"])
+    for index in ("S1", "ST"):
+        n, o = new.loc[(index, "a")], old.loc[(index, "a")]
+        assert n["low"] <= exact <= n["high"] and o["low"] <= exact <= o["high"]
+        assert n["half_width"] < 0.2 * o["half_width"], (index, n["half_width"], o["half_width"])
+        assert n["half_width"] < 0.05 < o["half_width"]  # 2 / sqrt(N) for SALib's
+
+
+def _random_design(n_base, seed):
+    """A pick-freeze design on independent uniform draws (not a Sobol sequence)."""
+    rng = np.random.default_rng(seed)
+    A, B = rng.uniform(-1, 1, (2, n_base, 3))
+    blocks = [A]
+    for i in range(3):
+        AB = A.copy()
+        AB[:, i] = B[:, i]
+        blocks.append(AB)
+    blocks.append(B)
+    rows = np.stack(blocks, axis=1).reshape(-1, 3)  # A, AB_1 .. AB_k, B per base sample
+    return SaltelliDesign(problem=UNIT3, n_base=n_base, seed=seed, items=("a", "b", "c"),
+                          inputs=rows)
+
+
+def test_bootstrap_half_width_matches_the_scatter_over_independent_designs():
+    # the bootstrap over base samples assumes independent draws: on such designs its half-width
+    # must match the real spread of the estimates over 40 designs (an interaction, mid-range
+    # indices). A scrambled Sobol sequence scatters less than that: there it is conservative.
+    def model(X):
+        return X[:, 0] * (1.0 + 0.5 * X[:, 1]) + 0.4 * X[:, 2] ** 2
+
+    for estimator in ("janon", "martinez"):
+        est, hw = [], []
+        for seed in range(40):
+            design = _random_design(256, seed)
+            d = analyze_saltelli(design, {"y": model(design.inputs)}, estimator=estimator,
+                                 num_resamples=300, seed=seed).indices
+            est.append(d["estimate"].to_numpy())
+            hw.append(d["half_width"].to_numpy())
+        spread = 1.96 * np.std(est, axis=0, ddof=1)
+        ratio = np.mean(hw, axis=0) / spread
+        assert np.all((ratio > 0.6) & (ratio < 1.6)), (estimator, ratio)
+
+
+def test_bootstrap_in_batches_is_the_batchless_bootstrap(monkeypatch):
+    import railviz.sensitivity.sobol as sobol_module
+
+    design = saltelli_design(UNIT3, 128, seed=0)
+    y = {"y": _dominant(design.inputs, 0.5) + design.inputs[:, 2] ** 2}
+    whole = analyze_saltelli(design, y, num_resamples=100, seed=2).indices
+    monkeypatch.setattr(sobol_module, "_BOOTSTRAP_CHUNK", 128 * 7)  # 7 replicates per batch
+    batched = analyze_saltelli(design, y, num_resamples=100, seed=2).indices
+    pd.testing.assert_frame_equal(whole, batched)
+    again = analyze_saltelli(design, y, num_resamples=100, seed=3).indices
+    assert not np.allclose(again["half_width"], whole["half_width"])  # the seed draws them
+
+
+def test_martinez_and_janon_agree_with_the_pearson_formula():
+    # the correlation estimator by hand on one design: S1_i = corr(f(B), f(AB_i))
+    design = saltelli_design(UNIT3, 64, seed=5)
+    y = _dominant(design.inputs, 0.7) + 0.3 * design.inputs[:, 2] ** 2
+    res = analyze_saltelli(design, {"y": y}, estimator="martinez", num_resamples=10).indices
+    Yb = y.reshape(64, 5)
+    d = res.set_index(["index", "input"])
+    for j, item in enumerate("abc"):
+        assert d.loc[("S1", item), "estimate"] == pytest.approx(
+            np.corrcoef(Yb[:, -1], Yb[:, 1 + j])[0, 1], rel=1e-10)
+        assert d.loc[("ST", item), "estimate"] == pytest.approx(
+            1 - np.corrcoef(Yb[:, 0], Yb[:, 1 + j])[0, 1], rel=1e-10)
+
+
+def test_unknown_estimator_refused_before_the_model_runs():
+    calls = []
+    with pytest.raises(ValueError, match=r"estimator must be one of janon, martinez, saltelli, "
+                                         r"got 'sobol'"):
+        sobol_on_simulator(lambda X: calls.append(X) or X[:, 0], UNIT3, n_base=8,
+                           outputs=("y",), estimator="sobol")
+    assert not calls

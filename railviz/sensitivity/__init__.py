@@ -80,6 +80,7 @@ from .simulator import (
     write_simulator_precomputed,
 )
 from .sobol import (
+    SOBOL_ESTIMATORS,
     SaltelliDesign,
     SobolResult,
     analyze_saltelli,
@@ -119,6 +120,7 @@ __all__ = [
     "PAPER_HIERARCHY",
     "PRECOMPUTED_PATH",
     "REGENERATE_COMMAND",
+    "SOBOL_ESTIMATORS",
     "TABLE6",
     "TABLE6_TWO_SIDED",
     "Admissibility",

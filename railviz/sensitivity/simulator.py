@@ -7,7 +7,9 @@ study with :func:`railviz.studies.run_study` into a folder: on local cores (jobl
 cluster (``scheduler=``) or on a Dask local cluster (``local_cluster=True``). One record per
 finished case is written at once, so an interrupted run resumes where it stopped and a rerun
 recomputes nothing. The outputs are then taken from the study table (by case id) and the
-indices computed with SALib (:func:`~railviz.sensitivity.analyze_saltelli`).
+indices computed by :func:`~railviz.sensitivity.analyze_saltelli` (by default Janon et al.'s
+first-order estimator and Jansen's differences over the design's variance for the total; SALib's
+estimators with ``estimator="saltelli"``).
 
 The folder holds the study (``study.toml``, ``cases/``, ``results.csv``, see
 ``docs/studies.md``) and ``sobol.json``, the design's settings. :func:`load_simulator_sobol`
@@ -52,6 +54,7 @@ from railviz.studies.store import CaseStore, atomic_write_text
 from .sobol import (
     SaltelliDesign,
     SobolResult,
+    _check_estimator,
     analyze_saltelli,
     check_sobol_sizes,
     paper_input_bounds,
@@ -350,6 +353,7 @@ def simulator_sobol(
     scheduler: str | None = None,
     local_cluster: bool = False,
     progress: bool = True,
+    estimator: str = "janon",
     num_resamples: int = 1000,
     conf_level: float = 0.95,
     evaluate: Callable[[Case], dict] | None = None,
@@ -380,6 +384,9 @@ def simulator_sobol(
         scheduler ``tcp://HOST:PORT``, a Dask local cluster).
     progress : bool
         Progress bar, and a one-line time estimate before a long run, on stderr.
+    estimator : {"janon", "martinez", "saltelli"}
+        The estimators of the indices (see :func:`~railviz.sensitivity.analyze_saltelli`),
+        checked before anything runs.
     num_resamples, conf_level : int, float
         Bootstrap of the intervals (see :func:`~railviz.sensitivity.analyze_saltelli`).
     evaluate : callable, optional
@@ -403,6 +410,7 @@ def simulator_sobol(
         After saving what finished, when interrupted; rerun to resume.
     """
     options = _check_case_options(case_options, "simulator_sobol")
+    estimator = _check_estimator(estimator)
     design, study, ids = simulator_sobol_study(n_base, seed, problem_bounds=problem_bounds,
                                                groups=groups, num_resamples=num_resamples,
                                                **options)
@@ -424,14 +432,16 @@ def simulator_sobol(
     if run.lost:
         raise ValueError(f"{run.lost} of {run.total} runs were lost ({run.backend_error or 'no message'}); "
                          f"rerun to finish them")
-    result = _analyse(design, run.table, ids, outputs, num_resamples, conf_level, seed)
+    result = _analyse(design, run.table, ids, outputs, estimator, num_resamples, conf_level,
+                      seed)
     result.settings.update(folder=str(folder), run=run, case_options=options)
     return result
 
 
-def _analyse(design, table, ids, outputs, num_resamples, conf_level, seed) -> SobolResult:
+def _analyse(design, table, ids, outputs, estimator, num_resamples, conf_level,
+             seed) -> SobolResult:
     values = _outputs_by_case(table, ids, outputs)
-    result = analyze_saltelli(design, values, num_resamples=num_resamples,
+    result = analyze_saltelli(design, values, estimator=estimator, num_resamples=num_resamples,
                               conf_level=conf_level, seed=seed)
     result.samples.insert(0, "case_id", ids)
     return result
@@ -442,6 +452,7 @@ def load_simulator_sobol(
     *,
     n_base: int | None = None,
     outputs: Sequence[str] | None = None,
+    estimator: str = "janon",
     num_resamples: int = 1000,
     conf_level: float = 0.95,
 ) -> SobolResult:
@@ -456,8 +467,11 @@ def load_simulator_sobol(
         the indices of the smaller design, e.g. of the part an unfinished run has done.
     outputs : str or sequence of str, optional
         As in :func:`simulator_sobol`; default: every output of :data:`SIMULATOR_OUTPUTS`.
+    estimator : {"janon", "martinez", "saltelli"}
+        The estimators (see :func:`~railviz.sensitivity.analyze_saltelli`): the same records
+        can be analysed with each.
     num_resamples, conf_level : int, float
-        Bootstrap of the intervals.
+        Bootstrap of the intervals over the base samples.
 
     Returns
     -------
@@ -468,6 +482,7 @@ def load_simulator_sobol(
     ValueError
         Not a simulator-Sobol folder, or runs missing (rerun :func:`simulator_sobol`).
     """
+    estimator = _check_estimator(estimator)
     folder = Path(folder)
     path = folder / SOBOL_SETTINGS_FILE
     if not path.is_file():
@@ -491,8 +506,8 @@ def load_simulator_sobol(
                          "simulator_sobol with the same settings to finish them")
     table = pd.DataFrame([{"case_id": r["case_id"], "status": r["status"], **r.get("outputs", {})}
                           for r in records])
-    result = _analyse(design, table, ids, _resolve_outputs(outputs), num_resamples, conf_level,
-                      s["seed"])
+    result = _analyse(design, table, ids, _resolve_outputs(outputs), estimator, num_resamples,
+                      conf_level, s["seed"])
     result.settings.update(folder=str(folder), case_options=s.get("case_options", {}))
     return result
 

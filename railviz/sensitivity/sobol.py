@@ -57,13 +57,25 @@ import math
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from statistics import NormalDist
 
 import numpy as np
 import pandas as pd
+from SALib.sample import sobol as sobol_sample
+from tqdm.auto import tqdm
 
+from railviz import presets
 from railviz._validation import RailvizWarning, check_integer
 
-from .ann import FACTORS, GROUPS, INPUT_SYMBOLS, INPUTS, INPUTS_OF_FACTOR, OUTPUTS
+from ._vocabulary import (
+    FACTORS,
+    GROUPS,
+    INPUT_SYMBOLS,
+    INPUTS,
+    INPUTS_OF_FACTOR,
+    OUTPUTS,
+    prepare_table,
+)
 
 __all__ = [
     "SobolResult",
@@ -79,6 +91,7 @@ __all__ = [
     "MAX_BASE_SAMPLES",
     "MAX_BOOTSTRAP",
     "MAX_BOOTSTRAP_DRAWS",
+    "SOBOL_ESTIMATORS",
 ]
 
 
@@ -149,8 +162,6 @@ def paper_input_bounds(*, log_scale: Sequence[str] | None = None) -> dict:
     the presets' reading of the tables: in particular Table 4's elastic-fastener damping
     (printed 12 000e3 N s/m) is read as 120e3 N s/m.
     """
-    from railviz import presets
-
     vehicles = [presets.vehicle(n) for n in ("C62A", "ETR500")]
     tracks = [presets.track(f"uic60-{f}-{g}") for f in ("rigid", "elastic")
               for g in ("sand", "clay")]
@@ -176,8 +187,6 @@ def paper_input_bounds(*, log_scale: Sequence[str] | None = None) -> dict:
 
 def input_bounds_from_table(table: pd.DataFrame, *, log_scale: Sequence[str] | None = None) -> dict:
     """Like :func:`paper_input_bounds`, with the ranges taken from a study table's columns."""
-    from .ann import prepare_table
-
     df = prepare_table(table, INPUTS, ())
     bounds = {c: (float(df[c].min()), float(df[c].max())) for c in INPUTS}
     bounds["irregularity_code"] = (1.0, 2.0)
@@ -755,8 +764,6 @@ def saltelli_design(problem_bounds: Mapping | None = None, n_base: int = 1024, s
     -------
     SaltelliDesign
     """
-    from SALib.sample import sobol as sobol_sample
-
     problem = paper_input_bounds() if problem_bounds is None else dict(problem_bounds)
     _check_problem(problem)
     n_base, _ = check_sobol_sizes(n_base, num_resamples)
@@ -790,15 +797,120 @@ def _model_outputs(result, n: int, output_names: Sequence[str]) -> np.ndarray:
     return Y
 
 
+#: Estimators of :func:`analyze_saltelli`: ``"janon"`` (the default: Janon et al.'s first-order
+#: estimator, Jansen's differences over the design's own variance for the total), ``"martinez"``
+#: (correlation coefficients) and ``"saltelli"`` (SALib: Saltelli 2010 first order, Jansen total).
+SOBOL_ESTIMATORS: tuple[str, ...] = ("janon", "martinez", "saltelli")
+#: Bootstrap weights held at once (rows x base samples) [-]: bounds the memory of a replicate batch.
+_BOOTSTRAP_CHUNK = 2**22
+
+
+def _pick_freeze_terms(Yb: np.ndarray, estimator: str) -> np.ndarray:
+    """Per-base-sample terms whose means give the indices, shape ``(N, m)``.
+
+    ``Yb`` is ``(N, k + 2)``: ``f(A), f(AB_1) ... f(AB_k), f(B)``, centred on their mean (the
+    estimators do not depend on a common shift; centring keeps the sums accurate for outputs
+    such as forces of 1e5 N that vary by 1e3 N). Every estimator below is a smooth function of
+    means of these terms, so a bootstrap over base samples only reweights the rows.
+    """
+    a, ab, b = Yb[:, :1], Yb[:, 1:-1], Yb[:, -1:]
+    if estimator == "janon":
+        # first order: the pair (f(B), f(AB_i)) shares x_i; total: Jansen's differences
+        return np.hstack([b * ab, 0.5 * (b + ab), 0.5 * (b * b + ab * ab),
+                          (a - ab) ** 2, (a - b) ** 2])
+    # martinez: the correlations of (f(B), f(AB_i)) and (f(A), f(AB_i))
+    return np.hstack([a, a * a, b, b * b, ab, ab * ab, b * ab, a * ab])
+
+
+def _indices_from_means(M: np.ndarray, k: int, estimator: str) -> tuple[np.ndarray, np.ndarray]:
+    """(S1, ST) of ``k`` items from the means ``M`` (``(..., m)``) of :func:`_pick_freeze_terms`."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if estimator == "janon":
+            prod, mid, square = M[..., :k], M[..., k:2 * k], M[..., 2 * k:3 * k]
+            # Janon et al. (2014), eq. (2.8): the pair's pooled mean and second moment
+            S1 = (prod - mid**2) / (square - mid**2)
+            # E[(Y_A - Y_ABi)^2] = 2 V ST_i and E[(Y_A - Y_B)^2] = 2 V
+            ST = M[..., 3 * k:4 * k] / M[..., 4 * k:4 * k + 1]
+            return S1, ST
+        ma, maa, mb, mbb = (M[..., j:j + 1] for j in range(4))
+        mab, mabab, mbab, maab = (M[..., 4 + j * k:4 + (j + 1) * k] for j in range(4))
+        sab = np.sqrt(mabab - mab**2)
+        S1 = (mbab - mb * mab) / (np.sqrt(mbb - mb**2) * sab)
+        ST = 1.0 - (maab - ma * mab) / (np.sqrt(maa - ma**2) * sab)
+        return S1, ST
+
+
+def _bootstrap_sd(T: np.ndarray, k: int, estimator: str, num_resamples: int,
+                  rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Bootstrap standard deviations of (S1, ST), resampling the base samples (rows of ``T``)."""
+    n = len(T)
+    per_chunk = max(1, _BOOTSTRAP_CHUNK // n)
+    S1, ST = [], []
+    for start in range(0, num_resamples, per_chunk):
+        size = min(per_chunk, num_resamples - start)
+        counts = rng.multinomial(n, np.full(n, 1.0 / n), size=size)
+        s1, st = _indices_from_means(counts @ T / n, k, estimator)
+        S1.append(s1)
+        ST.append(st)
+    S1, ST = np.vstack(S1), np.vstack(ST)
+    ddof = 1 if num_resamples > 1 else 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN items of a degenerate output
+        return np.nanstd(S1, axis=0, ddof=ddof), np.nanstd(ST, axis=0, ddof=ddof)
+
+
+def _pick_freeze_indices(Yb: np.ndarray, estimator: str, num_resamples: int, z: float,
+                         rng: np.random.Generator) -> dict:
+    """``{"S1": (estimate, half_width), "ST": (...)}`` of one output on complete base samples."""
+    k = Yb.shape[1] - 2
+    T = _pick_freeze_terms(Yb - Yb.mean(), estimator)
+    S1, ST = _indices_from_means(T.mean(axis=0), k, estimator)
+    sd1, sdT = _bootstrap_sd(T, k, estimator, num_resamples, rng)
+    return {"S1": (S1, z * sd1), "ST": (ST, z * sdT)}
+
+
+def _salib_indices(problem: Mapping, Yb: np.ndarray, num_resamples: int, conf_level: float,
+                   seed: int) -> dict:
+    """SALib's Saltelli 2010 / Jansen indices and bootstrap half-widths of one output."""
+    # SALib's analysis module pulls in scipy.stats (seconds of import on a loaded machine): it is
+    # imported only when this estimator is asked for
+    from SALib.analyze import sobol as sobol_analyze
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = sobol_analyze.analyze(problem, Yb.reshape(-1), calc_second_order=False,
+                                    num_resamples=num_resamples, conf_level=conf_level,
+                                    seed=seed)
+    return {name: (np.asarray(res[name], dtype=float), np.asarray(res[f"{name}_conf"], dtype=float))
+            for name in ("S1", "ST")}
+
+
+_ESTIMATOR_METHOD = {
+    "janon": "first order: Janon et al. 2014 on the pair (f(B), f(AB_i)); total: Jansen's "
+             "differences over the design's own variance, E[(f(A) - f(AB_i))^2] / "
+             "E[(f(A) - f(B))^2]",
+    "martinez": "Martinez's correlations: S1 = corr(f(B), f(AB_i)), ST = 1 - corr(f(A), f(AB_i))",
+    "saltelli": "SALib: Saltelli 2010 first order, Jansen total",
+}
+
+
+def _check_estimator(estimator: str) -> str:
+    if estimator not in SOBOL_ESTIMATORS:
+        raise ValueError(f"estimator must be one of {', '.join(SOBOL_ESTIMATORS)}, "
+                         f"got {estimator!r}")
+    return estimator
+
+
 def analyze_saltelli(
     design: SaltelliDesign,
     outputs: Mapping[str, np.ndarray],
     *,
+    estimator: str = "janon",
     num_resamples: int = 1000,
     conf_level: float = 0.95,
     seed: int = 0,
 ) -> SobolResult:
-    """Sobol indices (SALib: Saltelli 2010 first order, Jansen total) of a run design.
+    """First-order and total Sobol indices of a run design, with bootstrap intervals.
 
     Parameters
     ----------
@@ -806,8 +918,14 @@ def analyze_saltelli(
         The design that was run.
     outputs : mapping of str to array
         Output name -> its values on the design's rows (``(n_runs,)``); a failed run is NaN.
+    estimator : {"janon", "martinez", "saltelli"}
+        ``"janon"`` (default): first order by Janon et al. (2014), whose variance vanishes as
+        the index tends to 1; total by Jansen's differences over the variance of the same
+        design, ``ST_i = E[(f(A) - f(AB_i))^2] / E[(f(A) - f(B))^2]``, whose variance vanishes
+        as the index tends to 0 or 1. ``"martinez"``: correlation coefficients. ``"saltelli"``:
+        SALib's Saltelli 2010 / Jansen estimators and SALib's bootstrap, for comparison.
     num_resamples : int
-        SALib's bootstrap replicates [-].
+        Bootstrap replicates over the base samples [-].
     conf_level : float
         Coverage of the intervals [-].
     seed : int
@@ -816,10 +934,10 @@ def analyze_saltelli(
     Returns
     -------
     SobolResult
-        ``kind == "simulator"``. ``estimate`` is SALib's estimate and ``half_width`` its
-        bootstrap half-width (``z`` times the bootstrap standard deviation); ``value``, ``low``
-        and ``high`` are ``estimate`` and ``estimate -/+ half_width`` clipped to [0, 1], where
-        every Sobol index lies (a small index can be estimated below 0, a large one above 1).
+        ``kind == "simulator"``. ``estimate`` is the estimate and ``half_width`` its bootstrap
+        half-width (``z`` times the bootstrap standard deviation); ``value``, ``low`` and
+        ``high`` are ``estimate`` and ``estimate -/+ half_width`` clipped to [0, 1], where every
+        Sobol index lies (a small index can be estimated below 0, a large one above 1).
 
     Notes
     -----
@@ -827,12 +945,12 @@ def analyze_saltelli(
     the remaining design is still a valid Saltelli design; the count is in ``summary``. An
     output that does not vary over the design has no indices (NaN).
     """
-    from SALib.analyze import sobol as sobol_analyze
-
+    estimator = _check_estimator(estimator)
     _, num_resamples = check_sobol_sizes(design.n_base, num_resamples)
     if not 0.0 < conf_level < 1.0:
         raise ValueError(f"conf_level must be in (0, 1), got {conf_level!r}")
     salib_problem = _design_problem(design.problem)
+    z = NormalDist().inv_cdf(0.5 + conf_level / 2.0)
     rng = np.random.default_rng(seed)
     rows, summary = [], []
     for out, values in outputs.items():
@@ -845,17 +963,14 @@ def analyze_saltelli(
         n_good = int(good.sum())
         if n_good < 2:
             raise ValueError(f"{out}: fewer than two complete base samples (failed runs are NaN)")
-        yk = Yb[good].reshape(-1)
+        Yk = Yb[good]
         boot_seed = int(rng.integers(1, 2**31))  # SALib ignores a seed of 0
-        if np.ptp(yk) > 1e-12 * max(1.0, float(np.max(np.abs(yk)))):
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                res = sobol_analyze.analyze(salib_problem, yk, calc_second_order=False,
-                                            num_resamples=num_resamples, conf_level=conf_level,
-                                            seed=boot_seed)
-            est = {name: (np.asarray(res[name], dtype=float), np.asarray(res[f"{name}_conf"],
-                                                                          dtype=float))
-                   for name in ("S1", "ST")}
+        if np.ptp(Yk) > 1e-12 * max(1.0, float(np.max(np.abs(Yk)))):
+            if estimator == "saltelli":
+                est = _salib_indices(salib_problem, Yk, num_resamples, conf_level, boot_seed)
+            else:
+                est = _pick_freeze_indices(Yk, estimator, num_resamples, z,
+                                           np.random.default_rng(boot_seed))
         else:  # a constant output: no variance to share
             nan = np.full(len(design.items), np.nan)
             est = {"S1": (nan, nan), "ST": (nan, nan)}
@@ -868,13 +983,15 @@ def analyze_saltelli(
                     high=float(np.clip(val[j] + conf[j], 0.0, 1.0)),
                     estimate=float(val[j]), half_width=float(conf[j])))
         s1 = est["S1"][0]
-        summary.append(dict(output=out, variance=float(np.var(yk)), sum_S1=float(np.sum(s1)),
-                            interaction_share=float(1.0 - np.sum(s1)),
+        summary.append(dict(output=out, variance=float(np.var(Yk)),
+                            sum_S1=float(np.sum(s1)), interaction_share=float(1.0 - np.sum(s1)),
                             n_runs=design.n_runs, n_base=design.n_base, n_base_used=n_good,
                             n_failed_runs=int(np.sum(~np.isfinite(y))),
                             max_half_width=float(np.nanmax(np.r_[est["S1"][1], est["ST"][1]]))
                             if np.isfinite(s1).any() else float("nan"),
-                            bootstrap=f"SALib, {num_resamples} resamples, clipped to [0, 1]"))
+                            estimator=estimator,
+                            bootstrap=f"{num_resamples} resamples of the base samples, "
+                                      "clipped to [0, 1]"))
     indices = _add_rank(pd.DataFrame(rows))
     samples = pd.DataFrame(design.inputs, columns=list(design.problem["names"]))
     for out, values in outputs.items():
@@ -886,10 +1003,10 @@ def analyze_saltelli(
         samples=samples,
         settings=dict(problem=design.problem, n_base=design.n_base, seed=design.seed,
                       items=design.items, num_resamples=num_resamples, conf_level=conf_level,
-                      outputs=tuple(outputs),
-                      method="Saltelli design on a scrambled Sobol sequence (SALib), "
-                             "Saltelli 2010 / Jansen estimators; intervals estimate -/+ "
-                             "bootstrap half-width, clipped to [0, 1]"),
+                      outputs=tuple(outputs), estimator=estimator,
+                      method="Saltelli design on a scrambled Sobol sequence (SALib); "
+                             f"{_ESTIMATOR_METHOD[estimator]}; intervals estimate -/+ "
+                             "bootstrap half-width over the base samples, clipped to [0, 1]"),
     )
 
 
@@ -904,6 +1021,7 @@ def sobol_on_simulator(
     groups: Mapping[str, Sequence[str]] | None = None,
     map: Callable | None = None,  # noqa: A002 - mirrors the builtin, e.g. executor.map
     chunk_size: int = 64,
+    estimator: str = "janon",
     num_resamples: int = 1000,
     conf_level: float = 0.95,
 ) -> SobolResult:
@@ -939,14 +1057,19 @@ def sobol_on_simulator(
         results in order.
     chunk_size : int
         Design rows per model call.
+    estimator : {"janon", "martinez", "saltelli"}
+        The estimators of the indices (see :func:`analyze_saltelli`), checked before the model
+        runs.
     num_resamples, conf_level : int, float
-        SALib's bootstrap (see :func:`analyze_saltelli`: intervals clipped to [0, 1]).
+        The bootstrap over the base samples (see :func:`analyze_saltelli`: intervals clipped
+        to [0, 1]).
 
     Returns
     -------
     SobolResult
         ``kind == "simulator"``; ``samples`` holds the design and the outputs.
     """
+    estimator = _check_estimator(estimator)
     design = saltelli_design(problem_bounds, n_base, seed, groups=groups,
                              num_resamples=num_resamples)
     chunk_size = check_integer("chunk_size", chunk_size, 1)
@@ -960,8 +1083,6 @@ def sobol_on_simulator(
     mapper = map if map is not None else builtins.map
     bar = None
     if progress:
-        from tqdm.auto import tqdm
-
         bar = tqdm(total=len(X), desc="simulator runs", unit="run")
     parts = []
     try:
@@ -974,4 +1095,5 @@ def sobol_on_simulator(
             bar.close()
     Y = np.vstack(parts)
     return analyze_saltelli(design, {o: Y[:, k] for k, o in enumerate(outputs)},
-                            num_resamples=num_resamples, conf_level=conf_level, seed=seed)
+                            estimator=estimator, num_resamples=num_resamples,
+                            conf_level=conf_level, seed=seed)
