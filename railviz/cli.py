@@ -87,6 +87,13 @@ def _observe_list(text):
     return values
 
 
+def _filter_option(value):
+    """``--filter``: none given -> the run's default ("auto"), 0 -> unfiltered, else [Hz]."""
+    if value is None:
+        return "auto"
+    return None if value <= 0 else value
+
+
 def _cmd_simulate(args) -> int:
     import railviz
     from railviz import presets
@@ -107,7 +114,7 @@ def _cmd_simulate(args) -> int:
     irregularity = _irregularity_from_args(args)
     result = railviz.simulate(
         train, track, args.speed_kmh * KMH, irregularity, dt=args.dt, n_modes=args.modes,
-        initial=args.initial, filter_cutoff=None if args.filter <= 0 else args.filter,
+        initial=args.initial, filter_cutoff=_filter_option(args.filter),
         progress=not args.quiet, observe=observe, start=args.start, stop=args.stop,
         end_distance=args.end_distance,
     )
@@ -235,12 +242,15 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--corrugation", action="append",
                      metavar="wavelength=W,depth=D[,length=L,position=X]",
                      help="rail corrugation, metres; periodic without length (repeatable)")
-    sim.add_argument("--dt", type=float, default=1e-4, help="time step [s]")
+    sim.add_argument("--dt", type=argtypes.positive_float, default=None,
+                     help="time step [s] (default: 1e-4, or shorter when the irregularity's "
+                          "shortest wavelength needs it: 10 steps a period of V/lambda_min)")
     sim.add_argument("--modes", type=argtypes.modes, default=None, help="number of rail modes")
     sim.add_argument("--initial", choices=["static", "rest"], default="static",
                      help="start from static equilibrium (default) or from rest as the paper")
-    sim.add_argument("--filter", type=argtypes.filter_cutoff, default=500.0,
-                     help="low-pass cut-off for accelerations [Hz] (0: none)")
+    sim.add_argument("--filter", type=argtypes.filter_cutoff, default=None,
+                     help="low-pass cut-off for accelerations [Hz] (0: none; default: 500, or "
+                          "1.5 V/lambda_min when the irregularity excites higher)")
     sim.add_argument("--observe", default=None, metavar="X[,X...]",
                      help="observation points along the rail [m], comma-separated "
                           "(default: mid-track)")

@@ -29,7 +29,7 @@ import numpy as np
 
 from railviz import newmark, solver
 from railviz._validation import MAX_MODES, check_in_range, check_integer, check_positive
-from railviz.irregularity import RandomProfile, resolution_check
+from railviz.irregularity import RandomProfile, excitation_frequency, resolution_check
 from railviz.result import PointResponse, Result, SolverReport
 from railviz.solver import SimulationDivergedError
 from railviz.solver.operators import MAX_DENSE_DOF, on_sleeper_grid
@@ -40,10 +40,24 @@ from railviz.vehicle import STANDARD_GRAVITY, as_train
 __all__ = [
     "simulate", "max_time_step", "run_layout", "fit_track",
     "initial_state", "measuring_window", "check_run", "run_memory", "RunPlan",
+    "band_time_step", "default_time_step", "default_filter_cutoff",
 ]
 
 #: Fewest time steps per period of the fastest mode that must be resolved (see max_time_step).
 STEPS_PER_PERIOD = 6
+#: Fewest time steps per period of the highest frequency the irregularity excites,
+#: ``v / lambda_min`` (Newmark's average acceleration then shifts it by under 1 %).
+STEPS_PER_WAVELENGTH = 10
+#: Time step of a run when none is given and the irregularity needs no shorter one [s].
+DEFAULT_TIME_STEP = 1e-4
+#: Cut-off of the accelerations' low-pass filter by default [Hz], raised when the irregularity
+#: excites higher frequencies (see :func:`default_filter_cutoff`).
+DEFAULT_FILTER_CUTOFF = 500.0
+#: The default cut-off sits this factor above ``v / lambda_min`` when it would cut the band:
+#: the zero-phase 4th-order Butterworth then passes that frequency at 96 % of its amplitude.
+FILTER_MARGIN = 1.5
+#: The raised default cut-off stays at most this fraction of the sampling rate [-].
+MAX_FILTER_FRACTION = 0.45
 #: Most time steps one run may take.
 MAX_STEPS = 5_000_000
 
@@ -55,15 +69,139 @@ def _pinned_pinned_frequency(track: Track) -> float:
     )
 
 
-def max_time_step(train, track: Track, gravity: float = STANDARD_GRAVITY) -> float:
-    """Largest time step railviz accepts for this train and track [s].
+def _excited_frequency(irregularity, speed: float) -> float:
+    """``V / lambda_min`` [Hz] of an irregularity or of a sequence of parts (0: none)."""
+    if isinstance(irregularity, (list, tuple)):
+        return max((excitation_frequency(part, speed) for part in irregularity), default=0.0)
+    return excitation_frequency(irregularity, speed)
+
+
+def band_time_step(irregularity, speed: float) -> float:
+    """Largest time step that resolves the irregularity's band at a speed [s].
+
+    The shortest wavelength ``lambda_min`` excites ``f = V / lambda_min`` [Hz]; the step gives
+    it :data:`STEPS_PER_WAVELENGTH` steps a period: ``dt = lambda_min / (10 V)``.
+
+    Parameters
+    ----------
+    irregularity : Irregularity, sequence of them, or None
+        The run's irregularity (its ``shortest_wavelength`` [m] is read; none: no limit).
+    speed : float
+        Running speed ``V`` [m/s], > 0.
+
+    Returns
+    -------
+    float
+        [s]; ``math.inf`` for a smooth rail or an irregularity without a shortest wavelength.
+    """
+    f_max = _excited_frequency(irregularity, speed)
+    return math.inf if f_max == 0.0 else 1.0 / (STEPS_PER_WAVELENGTH * f_max)
+
+
+def max_time_step(train, track: Track, gravity: float = STANDARD_GRAVITY, *,
+                  irregularity=None, speed: float | None = None) -> float:
+    """Largest time step for this train and track [s] (and this irregularity at this speed).
 
     The step must resolve, with at least :data:`STEPS_PER_PERIOD` steps a period, the rail's
     pinned–pinned mode (bending between sleepers, the shortest wave the default mode count
-    represents) and the wheelset bouncing on the linearised Hertz spring at the static load.
-    Higher rail modes are integrated stably but not accurately (average acceleration), which is
-    why accelerations are also reported low-pass filtered.
+    represents) and the wheelset bouncing on the linearised Hertz spring at the static load:
+    :func:`simulate` refuses a longer step. Higher rail modes are integrated stably but not
+    accurately (average acceleration), which is why accelerations are also reported low-pass
+    filtered.
+
+    Parameters
+    ----------
+    train : Vehicle or Train
+        The vehicle or train.
+    track : Track
+        The track section.
+    gravity : float, optional
+        Acceleration of gravity [m/s^2] (sets the static wheel load of the Hertz spring).
+    irregularity : Irregularity, optional
+        With ``speed``: the limit also resolves the highest frequency the irregularity
+        excites, ``V / lambda_min``, with :data:`STEPS_PER_WAVELENGTH` steps a period
+        (:func:`band_time_step`). A longer step is accepted by :func:`simulate` (it is stable)
+        but noted in ``Result.description["resolution"]``.
+    speed : float, optional
+        Running speed ``V`` [m/s].
+
+    Returns
+    -------
+    float
+        The largest time step [s].
     """
+    limit = _mode_time_step(train, track, gravity)
+    if irregularity is not None and speed is not None:
+        limit = min(limit, band_time_step(irregularity, speed))
+    return limit
+
+
+def default_time_step(irregularity, speed: float, train=None, track: Track | None = None,
+                      gravity: float = STANDARD_GRAVITY) -> float:
+    """The time step of a run when none is given [s].
+
+    :data:`DEFAULT_TIME_STEP` (1e-4 s, the paper's), or the step that resolves the
+    irregularity's band at the speed (:func:`band_time_step`; with a train and a track, the
+    whole :func:`max_time_step`) rounded down to two significant digits when that is shorter.
+    The paper's runs keep 1e-4 s: their irregularity's shortest wavelength (1 m) excites at
+    most 40 Hz at 144 km/h.
+
+    Parameters
+    ----------
+    irregularity : Irregularity, sequence of them, or None
+        The run's irregularity.
+    speed : float
+        Running speed ``V`` [m/s], > 0.
+    train : Vehicle or Train, optional
+        With ``track``: the modes' limit counts too.
+    track : Track, optional
+        The track section.
+    gravity : float, optional
+        Acceleration of gravity [m/s^2].
+
+    Returns
+    -------
+    float
+        The time step [s].
+    """
+    limit = band_time_step(irregularity, speed)
+    if train is not None and track is not None:
+        limit = min(limit, _mode_time_step(train, track, gravity))
+    if limit >= DEFAULT_TIME_STEP:
+        return DEFAULT_TIME_STEP
+    digits = 10.0 ** (1 - math.floor(math.log10(limit)))  # two significant digits
+    return min(math.floor(limit * digits) / digits, limit)
+
+
+def default_filter_cutoff(irregularity, speed: float, dt: float) -> float:
+    """The cut-off of the accelerations' low-pass filter when none is given [Hz].
+
+    :data:`DEFAULT_FILTER_CUTOFF` (500 Hz), raised to :data:`FILTER_MARGIN` times the highest
+    frequency the irregularity excites, ``V / lambda_min``, when that band reaches above it, so
+    the filter does not cut what the user asked to excite; at most
+    :data:`MAX_FILTER_FRACTION` of the sampling rate ``1 / dt``.
+
+    Parameters
+    ----------
+    irregularity : Irregularity, sequence of them, or None
+        The run's irregularity.
+    speed : float
+        Running speed ``V`` [m/s], > 0.
+    dt : float
+        Time step [s], > 0.
+
+    Returns
+    -------
+    float
+        The cut-off [Hz].
+    """
+    f_max = _excited_frequency(irregularity, speed)
+    cutoff = max(DEFAULT_FILTER_CUTOFF, FILTER_MARGIN * f_max)
+    return min(cutoff, MAX_FILTER_FRACTION / check_positive("dt", dt, "s"))
+
+
+def _mode_time_step(train, track: Track, gravity: float) -> float:
+    """Time step limit of the pinned–pinned and wheel-on-Hertz-spring modes [s]."""
     train = as_train(train)
     omegas = [_pinned_pinned_frequency(track)]
     for v in train.vehicles:
@@ -478,9 +616,32 @@ def _check_irregularity_covers(irregularity, x0: np.ndarray, travel: float) -> N
                 raise ValueError("irregularity gave non-finite values under the wheels")
 
 
-def check_run(vehicle, track: Track, speed: float, irregularity=None, *, dt: float = 1e-4,
-              n_modes: int | None = None, initial: str = "static",
-              filter_cutoff: float | None = 500.0, gravity: float = STANDARD_GRAVITY,
+def _time_step_and_filter(train, track, speed, irregularity, dt, filter_cutoff, gravity):
+    """The run's time step and filter cut-off: the defaults chosen, given ones checked."""
+    if dt is None:
+        dt = default_time_step(irregularity, speed, train, track, gravity)
+    dt_max = _mode_time_step(train, track, gravity)
+    if dt > dt_max:
+        raise ValueError(
+            f"dt must be in (0, {dt_max:.3g}] [s] to resolve the pinned-pinned rail mode and "
+            f"the wheel-on-Hertz-spring mode with {STEPS_PER_PERIOD} steps a period, got {dt!r}"
+        )
+    if isinstance(filter_cutoff, str):
+        if filter_cutoff != "auto":
+            raise ValueError(f"filter_cutoff must be a frequency [Hz], None or 'auto', "
+                             f"got {filter_cutoff!r}")
+        filter_cutoff = default_filter_cutoff(irregularity, speed, dt)
+    if filter_cutoff is not None:
+        filter_cutoff = check_in_range(
+            "filter_cutoff", filter_cutoff, MIN_FILTER_CUTOFF, 0.5 / dt, "Hz",
+            high_inclusive=False,
+        )
+    return dt, filter_cutoff
+
+
+def check_run(vehicle, track: Track, speed: float, irregularity=None, *,
+              dt: float | None = None, n_modes: int | None = None, initial: str = "static",
+              filter_cutoff: float | str | None = "auto", gravity: float = STANDARD_GRAVITY,
               settings: newmark.NewmarkSettings | None = None, observe=None,
               start: float | None = None, stop: float | None = None,
               end_distance: float | None = None) -> RunPlan:
@@ -489,8 +650,9 @@ def check_run(vehicle, track: Track, speed: float, irregularity=None, *, dt: flo
     Same parameters as :func:`simulate`. Also lays out the run: with the default observation
     point and layout, a section too short for the whole train to pass mid-track inside the
     measuring window is lengthened (``RunPlan.lengthened``); every wheel must pass every
-    observation point. Checks the ranges, the time step against
-    :func:`max_time_step`, that the train fits on the track, the step count and memory limits
+    observation point. Chooses the time step and the filter's cut-off when they are not given
+    (:func:`default_time_step`, :func:`default_filter_cutoff`). Checks the ranges, the time step
+    against :func:`max_time_step`, that the train fits on the track, the step count and memory limits
     (:data:`MAX_STEPS`, :data:`MAX_RUN_MEMORY`), the wheels of wheel flats and that the
     irregularity is defined (and finite) along the whole run, evaluated at its first and last
     steps. Allocates nothing in proportion to the run.
@@ -508,7 +670,8 @@ def check_run(vehicle, track: Track, speed: float, irregularity=None, *, dt: flo
     if not isinstance(track, Track):
         raise ValueError(f"track must be a Track, got {type(track).__name__}")
     speed = check_in_range("speed", speed, 0.0, 200.0, "m/s", low_inclusive=False)
-    dt = check_positive("dt", dt, "s")
+    if dt is not None:
+        dt = check_positive("dt", dt, "s")
     gravity = check_positive("gravity", gravity, "m/s^2")
     if n_modes is not None:
         track = track.replace(mode_count=check_integer("n_modes", n_modes, 1, MAX_MODES))
@@ -521,17 +684,10 @@ def check_run(vehicle, track: Track, speed: float, irregularity=None, *, dt: flo
     settings = settings or newmark.NewmarkSettings()
     if not isinstance(settings, newmark.NewmarkSettings):
         raise ValueError(f"settings must be a NewmarkSettings, got {type(settings).__name__}")
-    dt_max = max_time_step(train, track, gravity)
-    if dt > dt_max:
-        raise ValueError(
-            f"dt must be in (0, {dt_max:.3g}] [s] to resolve the pinned-pinned rail mode and "
-            f"the wheel-on-Hertz-spring mode with {STEPS_PER_PERIOD} steps a period, got {dt!r}"
-        )
-    if filter_cutoff is not None:
-        filter_cutoff = check_in_range(
-            "filter_cutoff", filter_cutoff, MIN_FILTER_CUTOFF, 0.5 / dt, "Hz",
-            high_inclusive=False,
-        )
+    if irregularity is not None and hasattr(irregularity, "deviation"):
+        irregularity = _resolve_wheel_defects(irregularity, train)
+    dt, filter_cutoff = _time_step_and_filter(train, track, speed, irregularity, dt,
+                                              filter_cutoff, gravity)
     if end_distance is not None:
         end_distance = check_in_range("end_distance", end_distance, 0.0, 0.5 * track.length,
                                       "m")
@@ -566,8 +722,6 @@ def check_run(vehicle, track: Track, speed: float, irregularity=None, *, dt: flo
             f"track must have its sleepers at x_i = i l_s from 0 to the rail length (length a "
             f"whole number of sleeper spacings, first_sleeper 0) or at most {MAX_DENSE_DOF} "
             f"degrees of freedom, got length {track.length:g} m with {n_track}")
-    if irregularity is not None and hasattr(irregularity, "deviation"):
-        irregularity = _resolve_wheel_defects(irregularity, train)
     if irregularity is not None:
         _check_irregularity_covers(irregularity, x0, speed * n_steps * dt)
     return RunPlan(train=train, track=track, speed=speed, dt=dt, gravity=gravity,
@@ -582,10 +736,10 @@ def simulate(
     speed: float,
     irregularity=None,
     *,
-    dt: float = 1e-4,
+    dt: float | None = None,
     n_modes: int | None = None,
     initial: str = "static",
-    filter_cutoff: float | None = 500.0,
+    filter_cutoff: float | str | None = "auto",
     gravity: float = STANDARD_GRAVITY,
     progress: bool = False,
     callback=None,
@@ -610,15 +764,21 @@ def simulate(
         (anything with ``deviation(position, travelled, wheel_index)``); ``None`` for a perfect
         track and wheels.
     dt : float, optional
-        Time step [s]; at most :func:`max_time_step` for this train and track.
+        Time step [s]; at most :func:`max_time_step` for this train and track. Default
+        :func:`default_time_step`: 1e-4 s, or shorter when the irregularity's shortest
+        wavelength needs it at this speed (10 steps a period of ``V / lambda_min``). A given
+        step that does not resolve that band runs, with a note in
+        ``Result.description["resolution"]`` naming the step it needs.
     n_modes : int, optional
         Number of rail modes ``K``; default the track's (``2 l / l_s``).
     initial : {"static", "rest"}, optional
         Start from the static equilibrium under gravity (default) or from rest with zero
         displacements, as in the paper.
-    filter_cutoff : float or None, optional
+    filter_cutoff : float, "auto" or None, optional
         Cut-off frequency of the low-pass filter applied to the accelerations [Hz], in
-        [1, 1/(2 dt)); ``None`` leaves them unfiltered.
+        [1, 1/(2 dt)); ``None`` leaves them unfiltered. ``"auto"`` (default,
+        :func:`default_filter_cutoff`): 500 Hz, or 1.5 ``V / lambda_min`` when the
+        irregularity excites higher frequencies.
     gravity : float, optional
         Acceleration of gravity [m/s^2].
     progress : bool, optional
@@ -796,7 +956,8 @@ def _result(run, points, integrator, rec, options) -> Result:
             # What the time step, the modes or the filter cannot follow of the irregularity's
             # band at this speed, in plain sentences (empty when all is resolved).
             "resolution": tuple(resolution_check(
-                irregularity, run.speed, dt, rail_modes=pr.modes, filter_cutoff=cutoff)),
+                irregularity, run.speed, dt, rail_modes=pr.modes, filter_cutoff=cutoff,
+                steps_per_period=STEPS_PER_WAVELENGTH)),
         },
         points=pts,
         window=window,

@@ -35,6 +35,7 @@ from railviz.studies.schema import (  # the column names are re-exported from he
     RESERVED_LABELS,
     SETTING_COLUMNS,
 )
+from railviz.simulation import default_filter_cutoff, default_time_step
 from railviz.track import Track
 from railviz.units import kmh_to_m_s, m_s_to_kmh
 from railviz.vehicle import Train, Vehicle
@@ -222,13 +223,17 @@ class Case:
     spacing : float or None, optional
         Distance between vehicle centres in the train [m]; default the vehicle length.
     dt : float, optional
-        Time step [s].
+        Time step [s]. Default: 1e-4 s, or shorter when the irregularity's shortest wavelength
+        needs it at this speed (:func:`railviz.simulation.default_time_step`, band only; the
+        case then stores the chosen step).
     n_modes : int or None, optional
         Rail mode count ``K`` [-]; ``None`` uses the track's default.
     initial : str, optional
         Initial state passed to :func:`railviz.simulate` (``"static"`` equilibrium by default).
-    filter_cutoff : float or None, optional
+    filter_cutoff : float, "auto" or None, optional
         Low-pass cut-off of the reported accelerations [Hz]; ``None`` leaves them unfiltered.
+        ``"auto"`` (default) stores :func:`railviz.simulation.default_filter_cutoff`: 500 Hz,
+        or above the irregularity's band when it reaches higher.
     observe : sequence of float or None, optional
         Observation points along the rail for the track outputs [m]; ``None``: mid-track. The
         table's track outputs are the first point's. Enters the case id only when set.
@@ -245,10 +250,10 @@ class Case:
     irregularity: Any = None
     n_vehicles: int = 1
     spacing: float | None = None
-    dt: float = 1e-4
+    dt: float | None = None
     n_modes: int | None = None
     initial: str = "static"
-    filter_cutoff: float | None = 500.0
+    filter_cutoff: float | str | None = "auto"
     labels: Any = field(default=(), compare=False)
     observe: Any = None
 
@@ -272,6 +277,8 @@ class Case:
         set_(self, "n_vehicles", check_integer("n_vehicles", self.n_vehicles, 1, MAX_VEHICLES))
         if self.spacing is not None:
             set_(self, "spacing", check_positive("spacing", self.spacing, "m"))
+        if self.dt is None:  # the chosen step is stored: the paper's cases keep 1e-4 s (and ids)
+            set_(self, "dt", default_time_step(self.irregularity, self.speed))
         set_(self, "dt", check_positive("dt", self.dt, "s"))
         if self.n_modes is not None:
             set_(self, "n_modes", check_integer("n_modes", self.n_modes, 1, MAX_MODES))
@@ -287,6 +294,9 @@ class Case:
                 raise ValueError(f"observe must be positive positions along the rail [m], got "
                                  f"{self.observe!r}")
             set_(self, "observe", points)
+        if isinstance(self.filter_cutoff, str) and self.filter_cutoff == "auto":
+            set_(self, "filter_cutoff",
+                 default_filter_cutoff(self.irregularity, self.speed, self.dt))
         if self.filter_cutoff is not None:
             set_(self, "filter_cutoff",
                  check_positive("filter_cutoff", self.filter_cutoff, "Hz"))
