@@ -103,13 +103,13 @@ def test_known_drivers_found_through_the_runner(tmp_path):
     res = simulator_sobol(tmp_path, 32, seed=0, n_jobs=1, progress=False,
                           evaluate=fake_evaluate, num_resamples=100,
                           outputs=("contact_force_N",))
-    assert res.settings["estimator"] == "janon"
+    assert res.settings["estimator"] == "ratio"
     assert res.ranking("contact_force_N")[:2] == ["speed_m_s", "subgrade_stiffness_N_m"]
     st = res.indices[res.indices["index"] == "ST"].set_index("input")
     others = st.drop(["speed_m_s", "subgrade_stiffness_N_m"])
     assert (others["value"] < 1e-12).all() and (others["high"] < 1e-12).all()
     # the same records analysed again with each estimator, nothing run
-    for estimator in ("janon", "martinez", "saltelli"):
+    for estimator in ("ratio", "janon", "martinez", "saltelli"):
         again = load_simulator_sobol(tmp_path, outputs=("contact_force_N",), estimator=estimator,
                                      num_resamples=100)
         assert again.settings["estimator"] == estimator

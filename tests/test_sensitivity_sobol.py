@@ -344,9 +344,14 @@ def test_index_of_exactly_one_has_an_interval_of_zero_width():
         assert d.loc[(index, "a"), "estimate"] == pytest.approx(1.0, abs=1e-12)
         assert d.loc[(index, "a"), "half_width"] < 1e-10
         assert d.loc[(index, "a"), "low"] == pytest.approx(1.0, abs=1e-10)
-    for item in ("b", "c"):
-        assert d.loc[("ST", item), "estimate"] == pytest.approx(0.0, abs=1e-12)
-        assert d.loc[("ST", item), "half_width"] < 1e-10
+    for index in ("S1", "ST"):
+        for item in ("b", "c"):
+            assert d.loc[(index, item), "estimate"] == pytest.approx(0.0, abs=1e-12)
+            assert d.loc[(index, item), "half_width"] < 1e-10
+    # Janon's first-order estimator is exact at 1 too (not at 0: its variance is largest there)
+    janon = sobol_on_simulator(lambda X: np.sin(3 * X[:, 0]) + X[:, 0] ** 3, UNIT3, n_base=256,
+                               seed=0, outputs=("y",), num_resamples=200, estimator="janon")
+    assert janon.indices.set_index(["index", "input"]).loc[("S1", "a"), "half_width"] < 1e-10
     # SALib's estimators of the same runs keep a scatter of order 1 / sqrt(N) there
     salib = sobol_on_simulator(lambda X: np.sin(3 * X[:, 0]) + X[:, 0] ** 3, UNIT3, n_base=256,
                                seed=0, outputs=("y",), num_resamples=200, estimator="saltelli")
@@ -361,11 +366,21 @@ def test_dominant_index_interval_narrower_than_salibs_at_the_same_runs():
     new = analyze_saltelli(design, y, num_resamples=500, seed=0).indices.set_index(["index", "input"])
     old = analyze_saltelli(design, y, num_resamples=500, seed=0,
                            estimator="saltelli").indices.set_index(["index", "input"])
+    janon = analyze_saltelli(design, y, num_resamples=500, seed=0,
+                             estimator="janon").indices.set_index(["index", "input"])
     for index in ("S1", "ST"):
         n, o = new.loc[(index, "a")], old.loc[(index, "a")]
         assert n["low"] <= exact <= n["high"] and o["low"] <= exact <= o["high"]
         assert n["half_width"] < 0.2 * o["half_width"], (index, n["half_width"], o["half_width"])
         assert n["half_width"] < 0.05 < o["half_width"]  # 2 / sqrt(N) for SALib's
+    # Janon's first order is as sharp; its total (1 - an index near 0) is not
+    assert janon.loc[("S1", "a"), "half_width"] < 0.2 * old.loc[("S1", "a"), "half_width"]
+    assert janon.loc[("ST", "a"), "half_width"] > 0.5 * old.loc[("ST", "a"), "half_width"]
+    # the small index b (eps^2 / (1 + eps^2) = 0.0025) is sharp with the ratio too
+    exact_b = 0.05**2 / (1.0 + 0.05**2)
+    for index in ("S1", "ST"):
+        b = new.loc[(index, "b")]
+        assert b["low"] <= exact_b <= b["high"] and b["half_width"] < 0.01
 
 
 def _random_design(n_base, seed):
@@ -390,7 +405,7 @@ def test_bootstrap_half_width_matches_the_scatter_over_independent_designs():
     def model(X):
         return X[:, 0] * (1.0 + 0.5 * X[:, 1]) + 0.4 * X[:, 2] ** 2
 
-    for estimator in ("janon", "martinez"):
+    for estimator in ("ratio", "janon", "martinez"):
         est, hw = [], []
         for seed in range(40):
             design = _random_design(256, seed)
@@ -432,7 +447,7 @@ def test_martinez_and_janon_agree_with_the_pearson_formula():
 
 def test_unknown_estimator_refused_before_the_model_runs():
     calls = []
-    with pytest.raises(ValueError, match=r"estimator must be one of janon, martinez, saltelli, "
+    with pytest.raises(ValueError, match=r"estimator must be one of ratio, janon, martinez, saltelli, "
                                          r"got 'sobol'"):
         sobol_on_simulator(lambda X: calls.append(X) or X[:, 0], UNIT3, n_base=8,
                            outputs=("y",), estimator="sobol")

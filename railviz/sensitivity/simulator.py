@@ -7,9 +7,9 @@ study with :func:`railviz.studies.run_study` into a folder: on local cores (jobl
 cluster (``scheduler=``) or on a Dask local cluster (``local_cluster=True``). One record per
 finished case is written at once, so an interrupted run resumes where it stopped and a rerun
 recomputes nothing. The outputs are then taken from the study table (by case id) and the
-indices computed by :func:`~railviz.sensitivity.analyze_saltelli` (by default Janon et al.'s
-first-order estimator and Jansen's differences over the design's variance for the total; SALib's
-estimators with ``estimator="saltelli"``).
+indices computed by :func:`~railviz.sensitivity.analyze_saltelli` (by default the ``"ratio"``
+estimators, exact for an input that does nothing or everything; SALib's with
+``estimator="saltelli"``).
 
 The folder holds the study (``study.toml``, ``cases/``, ``results.csv``, see
 ``docs/studies.md``) and ``sobol.json``, the design's settings. :func:`load_simulator_sobol`
@@ -353,7 +353,7 @@ def simulator_sobol(
     scheduler: str | None = None,
     local_cluster: bool = False,
     progress: bool = True,
-    estimator: str = "janon",
+    estimator: str = "ratio",
     num_resamples: int = 1000,
     conf_level: float = 0.95,
     evaluate: Callable[[Case], dict] | None = None,
@@ -384,7 +384,7 @@ def simulator_sobol(
         scheduler ``tcp://HOST:PORT``, a Dask local cluster).
     progress : bool
         Progress bar, and a one-line time estimate before a long run, on stderr.
-    estimator : {"janon", "martinez", "saltelli"}
+    estimator : {"ratio", "janon", "martinez", "saltelli"}
         The estimators of the indices (see :func:`~railviz.sensitivity.analyze_saltelli`),
         checked before anything runs.
     num_resamples, conf_level : int, float
@@ -452,7 +452,7 @@ def load_simulator_sobol(
     *,
     n_base: int | None = None,
     outputs: Sequence[str] | None = None,
-    estimator: str = "janon",
+    estimator: str = "ratio",
     num_resamples: int = 1000,
     conf_level: float = 0.95,
 ) -> SobolResult:
@@ -467,7 +467,7 @@ def load_simulator_sobol(
         the indices of the smaller design, e.g. of the part an unfinished run has done.
     outputs : str or sequence of str, optional
         As in :func:`simulator_sobol`; default: every output of :data:`SIMULATOR_OUTPUTS`.
-    estimator : {"janon", "martinez", "saltelli"}
+    estimator : {"ratio", "janon", "martinez", "saltelli"}
         The estimators (see :func:`~railviz.sensitivity.analyze_saltelli`): the same records
         can be analysed with each.
     num_resamples, conf_level : int, float

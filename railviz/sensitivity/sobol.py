@@ -797,10 +797,10 @@ def _model_outputs(result, n: int, output_names: Sequence[str]) -> np.ndarray:
     return Y
 
 
-#: Estimators of :func:`analyze_saltelli`: ``"janon"`` (the default: Janon et al.'s first-order
-#: estimator, Jansen's differences over the design's own variance for the total), ``"martinez"``
-#: (correlation coefficients) and ``"saltelli"`` (SALib: Saltelli 2010 first order, Jansen total).
-SOBOL_ESTIMATORS: tuple[str, ...] = ("janon", "martinez", "saltelli")
+#: Estimators of :func:`analyze_saltelli`: ``"ratio"`` (the default: exact when an input does
+#: nothing or everything), ``"janon"`` (Janon et al. 2014), ``"martinez"`` (correlation
+#: coefficients) and ``"saltelli"`` (SALib: Saltelli 2010 first order, Jansen total).
+SOBOL_ESTIMATORS: tuple[str, ...] = ("ratio", "janon", "martinez", "saltelli")
 #: Bootstrap weights held at once (rows x base samples) [-]: bounds the memory of a replicate batch.
 _BOOTSTRAP_CHUNK = 2**22
 
@@ -814,26 +814,37 @@ def _pick_freeze_terms(Yb: np.ndarray, estimator: str) -> np.ndarray:
     means of these terms, so a bootstrap over base samples only reweights the rows.
     """
     a, ab, b = Yb[:, :1], Yb[:, 1:-1], Yb[:, -1:]
+    if estimator == "ratio":
+        # Saltelli's first-order and Jansen's total terms, each over the same term with the
+        # whole row swapped (AB_i -> B), which estimates the variance
+        return np.hstack([b * (ab - a), b * (b - a), (a - ab) ** 2, (a - b) ** 2])
     if estimator == "janon":
-        # first order: the pair (f(B), f(AB_i)) shares x_i; total: Jansen's differences
+        # the pairs (f(B), f(AB_i)), sharing x_i, and (f(A), f(AB_i)), sharing all but x_i
         return np.hstack([b * ab, 0.5 * (b + ab), 0.5 * (b * b + ab * ab),
-                          (a - ab) ** 2, (a - b) ** 2])
-    # martinez: the correlations of (f(B), f(AB_i)) and (f(A), f(AB_i))
+                          a * ab, 0.5 * (a + ab), 0.5 * (a * a + ab * ab)])
+    # martinez: the correlations of the same two pairs
     return np.hstack([a, a * a, b, b * b, ab, ab * ab, b * ab, a * ab])
+
+
+def _janon(prod: np.ndarray, mid: np.ndarray, square: np.ndarray) -> np.ndarray:
+    """Janon et al. (2014), eq. (2.8), from the pair's means of ``y z``, ``(y + z)/2``,
+    ``(y^2 + z^2)/2``: the pooled mean and second moment of the pair."""
+    return (prod - mid**2) / (square - mid**2)
 
 
 def _indices_from_means(M: np.ndarray, k: int, estimator: str) -> tuple[np.ndarray, np.ndarray]:
     """(S1, ST) of ``k`` items from the means ``M`` (``(..., m)``) of :func:`_pick_freeze_terms`."""
+    col = lambda j, width=k: M[..., j:j + width]  # noqa: E731 - the j-th block of terms
     with np.errstate(divide="ignore", invalid="ignore"):
+        if estimator == "ratio":
+            # E[f(B) (f(AB_i) - f(A))] = V_i, E[f(B) (f(B) - f(A))] = V;
+            # E[(f(A) - f(AB_i))^2] = 2 V ST_i, E[(f(A) - f(B))^2] = 2 V
+            return col(0) / col(k, 1), col(k + 1) / col(2 * k + 1, 1)
         if estimator == "janon":
-            prod, mid, square = M[..., :k], M[..., k:2 * k], M[..., 2 * k:3 * k]
-            # Janon et al. (2014), eq. (2.8): the pair's pooled mean and second moment
-            S1 = (prod - mid**2) / (square - mid**2)
-            # E[(Y_A - Y_ABi)^2] = 2 V ST_i and E[(Y_A - Y_B)^2] = 2 V
-            ST = M[..., 3 * k:4 * k] / M[..., 4 * k:4 * k + 1]
-            return S1, ST
-        ma, maa, mb, mbb = (M[..., j:j + 1] for j in range(4))
-        mab, mabab, mbab, maab = (M[..., 4 + j * k:4 + (j + 1) * k] for j in range(4))
+            S1 = _janon(col(0), col(k), col(2 * k))
+            return S1, 1.0 - _janon(col(3 * k), col(4 * k), col(5 * k))
+        ma, maa, mb, mbb = (col(j, 1) for j in range(4))
+        mab, mabab, mbab, maab = (col(4 + j * k) for j in range(4))
         sab = np.sqrt(mabab - mab**2)
         S1 = (mbab - mb * mab) / (np.sqrt(mbb - mb**2) * sab)
         ST = 1.0 - (maab - ma * mab) / (np.sqrt(maa - ma**2) * sab)
@@ -886,9 +897,10 @@ def _salib_indices(problem: Mapping, Yb: np.ndarray, num_resamples: int, conf_le
 
 
 _ESTIMATOR_METHOD = {
-    "janon": "first order: Janon et al. 2014 on the pair (f(B), f(AB_i)); total: Jansen's "
-             "differences over the design's own variance, E[(f(A) - f(AB_i))^2] / "
-             "E[(f(A) - f(B))^2]",
+    "ratio": "S1 = E[f(B) (f(AB_i) - f(A))] / E[f(B) (f(B) - f(A))], "
+             "ST = E[(f(A) - f(AB_i))^2] / E[(f(A) - f(B))^2]",
+    "janon": "Janon et al. 2014: S1 on the pair (f(B), f(AB_i)), ST = 1 - the same on "
+             "(f(A), f(AB_i))",
     "martinez": "Martinez's correlations: S1 = corr(f(B), f(AB_i)), ST = 1 - corr(f(A), f(AB_i))",
     "saltelli": "SALib: Saltelli 2010 first order, Jansen total",
 }
@@ -905,7 +917,7 @@ def analyze_saltelli(
     design: SaltelliDesign,
     outputs: Mapping[str, np.ndarray],
     *,
-    estimator: str = "janon",
+    estimator: str = "ratio",
     num_resamples: int = 1000,
     conf_level: float = 0.95,
     seed: int = 0,
@@ -918,12 +930,18 @@ def analyze_saltelli(
         The design that was run.
     outputs : mapping of str to array
         Output name -> its values on the design's rows (``(n_runs,)``); a failed run is NaN.
-    estimator : {"janon", "martinez", "saltelli"}
-        ``"janon"`` (default): first order by Janon et al. (2014), whose variance vanishes as
-        the index tends to 1; total by Jansen's differences over the variance of the same
-        design, ``ST_i = E[(f(A) - f(AB_i))^2] / E[(f(A) - f(B))^2]``, whose variance vanishes
-        as the index tends to 0 or 1. ``"martinez"``: correlation coefficients. ``"saltelli"``:
-        SALib's Saltelli 2010 / Jansen estimators and SALib's bootstrap, for comparison.
+    estimator : {"ratio", "janon", "martinez", "saltelli"}
+        ``"ratio"`` (default): Saltelli's first-order and Jansen's total estimators, each
+        divided by the same estimator with the whole row swapped (``AB_i`` -> ``B``), which
+        estimates the variance on the same base samples:
+        ``S1_i = E[f(B) (f(AB_i) - f(A))] / E[f(B) (f(B) - f(A))]`` and
+        ``ST_i = E[(f(A) - f(AB_i))^2] / E[(f(A) - f(B))^2]``. Both are exact (no scatter) for
+        an input that does nothing or everything, so their intervals shrink as an index tends
+        to 0 or 1. ``"janon"``: Janon et al. (2014), asymptotically efficient for a pair of
+        runs, whose first-order variance vanishes as the index tends to 1 (but is largest near
+        0); the total is 1 - the same estimator on ``(f(A), f(AB_i))``. ``"martinez"``:
+        correlation coefficients. ``"saltelli"``: SALib's Saltelli 2010 / Jansen estimators and
+        SALib's bootstrap, for comparison.
     num_resamples : int
         Bootstrap replicates over the base samples [-].
     conf_level : float
@@ -1021,7 +1039,7 @@ def sobol_on_simulator(
     groups: Mapping[str, Sequence[str]] | None = None,
     map: Callable | None = None,  # noqa: A002 - mirrors the builtin, e.g. executor.map
     chunk_size: int = 64,
-    estimator: str = "janon",
+    estimator: str = "ratio",
     num_resamples: int = 1000,
     conf_level: float = 0.95,
 ) -> SobolResult:
@@ -1057,7 +1075,7 @@ def sobol_on_simulator(
         results in order.
     chunk_size : int
         Design rows per model call.
-    estimator : {"janon", "martinez", "saltelli"}
+    estimator : {"ratio", "janon", "martinez", "saltelli"}
         The estimators of the indices (see :func:`analyze_saltelli`), checked before the model
         runs.
     num_resamples, conf_level : int, float
