@@ -11,9 +11,9 @@ Three analyses:
   together (the vehicle sets Mv and Ks2, the fastener Kp and Cp, the ground Kf and Cf).
 * :func:`group_sobol` -- the same exact decomposition for groups of inputs made of whole
   factors (the paper's four groups of Figure 12), what the ANN's group shares compare with.
-* :func:`sobol_on_simulator` -- Saltelli/Sobol Monte Carlo indices of the **eight inputs varied
+* :func:`sobol_on_simulator` -- Monte Carlo (pick-freeze) indices of the **eight inputs varied
   independently** over the paper's ranges (:func:`paper_input_bounds`), by running the simulator
-  on SALib's design (:func:`saltelli_design`, :func:`analyze_saltelli`). This separates the
+  on SALib's Saltelli design (:func:`saltelli_design`, :func:`analyze_saltelli`). This separates the
   tied pairs. :func:`railviz.sensitivity.simulator_sobol` runs that design on the simulator as
   a resumable study.
 
@@ -33,10 +33,12 @@ how much the indices rest on individual cases: a robustness measure, not a Monte
 A reweighted replicate is not an exact decomposition and can leave [0, 1]; the percentile
 interval is clipped to [0, 1], where every index lies.
 
-Simulator: SALib's bootstrap (``num_resamples``) of the Saltelli 2010 / Jansen estimators;
-``low``/``high`` = estimate -/+ SALib's ``*_conf`` half-width at ``conf_level``, clipped to
-[0, 1] (``estimate`` and ``half_width`` keep SALib's figures). The estimators are unbiased, not
-bounded: an index near 0 is often estimated slightly below 0 and ``value`` is then 0.
+Simulator: a bootstrap (``num_resamples``) over the base samples of the chosen estimator
+(:func:`analyze_saltelli`: by default the ``"ratio"`` form, exact for an input that does nothing
+or everything; SALib's own bootstrap for ``"saltelli"``); ``low``/``high`` = estimate -/+ the
+half-width at ``conf_level``, clipped to [0, 1] (``estimate`` and ``half_width`` keep the raw
+figures). The estimators are not bounded: an index near 0 can be estimated slightly below 0 and
+``value`` is then 0.
 
 References
 ----------
@@ -48,6 +50,10 @@ Saltelli, A. et al. (2010). Variance based sensitivity analysis of model output.
 estimator for the total sensitivity index. Computer Physics Communications 181, 259-270.
 Herman, J., Usher, W. (2017). SALib: an open-source Python library for sensitivity analysis.
 Journal of Open Source Software 2(9), 97.
+Janon, A., Klein, T., Lagnoux, A., Nodet, M., Prieur, C. (2014). Asymptotic normality and
+efficiency of two Sobol index estimators. ESAIM: Probability and Statistics 18, 342-364.
+Martinez, J.-M. (2011). Analyse de sensibilite globale par decomposition de la variance.
+Journee des GdR Ondes et MASCOT Num, Institut Henri Poincare, Paris.
 """
 
 from __future__ import annotations
