@@ -119,3 +119,21 @@ def test_cli_default_step_follows_the_corrugation(capsys):
     with pytest.raises(SystemExit) as err:
         main(["simulate", "--dt", "-1"])
     assert err.value.code == 2
+
+
+def test_study_tells_which_cases_cannot_resolve_their_band(tmp_path, capsys, monkeypatch):
+    # two cases of a study file: the step left to the default (it follows the 10 mm
+    # corrugation: nothing to say), and dt = 1e-4 s given (one note line after the run)
+    track = '{ preset = "alcamo-marsala", length = 24.05, mode_count = 74 }'
+    corrugation = '{ kind = "corrugation", wavelength = 0.01, depth = 2e-6 }'
+    case = f'[[case]]\nvehicle = "C62A"\ntrack = {track}\nspeed = 20.0\nirregularity = {corrugation}\n'
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "auto.toml").write_text(case)
+    (tmp_path / "given.toml").write_text(case + "dt = 1e-4\nfilter_cutoff = 500.0\n")
+    assert main(["study", "run", "auto.toml", "--out", "auto", "--jobs", "1", "--no-progress"]) == 0
+    assert "note:" not in capsys.readouterr().out
+    assert main(["study", "run", "given.toml", "--out", "given", "--jobs", "1",
+                 "--no-progress"]) == 0
+    notes = [line for line in capsys.readouterr().out.splitlines() if "note:" in line]
+    assert len(notes) == 1 and "1 case(s) do not resolve" in notes[0]
+    assert "dt = 0.0001 s" in notes[0] and "use dt <= 5e-05 s" in notes[0]

@@ -24,6 +24,7 @@ from railviz import _argtypes as argtypes
 from railviz.studies.design import Study, paper_factorial
 from railviz.studies.folder import FolderBusyError, load_results, study_status
 from railviz.studies.runner import StudyInterrupted, run_study
+from railviz.studies.store import CaseStore
 from railviz.studies.studyfile import load_study
 
 __all__ = ["register", "main"]
@@ -145,11 +146,26 @@ def _run(study, out, args) -> int:
         return 1
     print(f"{out}: {run}")
     print(f"table: {Path(out) / 'results.csv'}")
+    _print_resolution_notes(out, run.table)
     if run.failed:
         for _, row in run.table[run.table["status"] == "failed"].head(5).iterrows():
             print(f"  failed {row['case_id']} sample {row['sample']}: {row['error']}",
                   file=sys.stderr)
     return 0 if not (run.failed or run.lost) else 1
+
+
+def _print_resolution_notes(out, table) -> None:
+    """One line: how many cases cannot resolve their irregularity's band, and the first note."""
+    store = CaseStore(out)
+    notes = {}
+    for case_id in dict.fromkeys(table["case_id"]):
+        rec = store.read(case_id) or {}
+        first = ((rec.get("report") or {}).get("resolution") or [None])[0]
+        if first:
+            notes[case_id] = first
+    if notes:
+        print(f"  note: {len(notes)} case(s) do not resolve their irregularity's band, e.g. "
+              f"{next(iter(notes))}: {next(iter(notes.values()))}")
 
 
 def _cmd_paper(args) -> int:

@@ -97,6 +97,8 @@ def simulate_case(case: Case) -> dict:
                      "steps_with_loss_of_contact", "converged", "wall_time", "dt", "n_modes")
         if hasattr(rep, name)
     }
+    # what dt, the modes or the filter cannot resolve of the irregularity's band (one sentence each)
+    out["report"]["resolution"] = list(result.description.get("resolution", ()))
     return out
 
 
