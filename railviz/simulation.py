@@ -144,6 +144,20 @@ def _irregularity_under_wheels(irregularity, positions, travelled):
     return z0
 
 
+def _irregularity_along_paths(irregularity, x0, spacing, count):
+    """``Z0`` under wheels starting at ``x0`` [m] and rolling ``spacing`` [m] per step, shape
+    (count, n_wheels): the irregularity's own ``deviation_along`` where it has one (sums of
+    sines are evaluated much faster so), else :func:`_irregularity_under_wheels`."""
+    along = getattr(irregularity, "deviation_along", None)
+    if along is None:
+        rolled = spacing * np.arange(count)
+        return _irregularity_under_wheels(irregularity, x0[None, :] + rolled[:, None], rolled)
+    z0 = np.asarray(along(x0, spacing, count), dtype=float)
+    if not np.all(np.isfinite(z0)):
+        raise ValueError("irregularity gave non-finite values under the wheels")
+    return z0
+
+
 def _resolve_wheel_defects(irregularity, train):
     """Fill in wheel radii of wheel flats from the train and check the flats' wheels.
 
@@ -689,9 +703,7 @@ def _prepare(vehicle, track, speed, irregularity, *, dt, n_modes, initial, filte
                      end_distance=end_distance)
     train, track, speed, dt = plan.train, plan.track, plan.speed, plan.dt
     x0, n_steps, irregularity = plan.x0, plan.n_steps, plan.irregularity
-    time = dt * np.arange(n_steps + 1)
-    positions = x0[None, :] + speed * time[:, None]
-    z0 = _irregularity_under_wheels(irregularity, positions, speed * time)
+    z0 = _irregularity_along_paths(irregularity, x0, speed * dt, n_steps + 1)
     problem = solver.assemble(train, track, None, plan.gravity)
     integrator = solver.Integrator(dt, plan.settings)
     _check_conditioning(problem, integrator)

@@ -17,6 +17,7 @@ import math
 from typing import Any, ClassVar, Mapping
 
 import numpy as np
+import scipy.fft as _fft
 
 from railviz._validation import check_array_finite, check_integer
 
@@ -128,6 +129,33 @@ class Irregularity(abc.ABC):
     @abc.abstractmethod
     def describe(self) -> str:
         """Short human label, e.g. for command-line summaries."""
+
+    def deviation_along(self, start, spacing: float, count: int) -> np.ndarray:
+        """``Z0`` [m] under wheels rolling in equal steps: a run at constant speed.
+
+        Wheel ``j`` (global wheel number ``j``) is at ``start[j] + n spacing`` after step ``n``,
+        having travelled ``n spacing``, ``n = 0 .. count - 1``. The same as :meth:`deviation`
+        at those points; profiles that are sums of sines evaluate it faster (see
+        :func:`sum_of_sines_along`).
+
+        Parameters
+        ----------
+        start : array_like, shape (n_wheels,)
+            Wheel positions at the first step [m].
+        spacing : float
+            Distance rolled per step [m].
+        count : int
+            Number of steps, >= 1.
+
+        Returns
+        -------
+        ndarray, shape (count, n_wheels)
+        """
+        x0, rolled = _along_points(start, spacing, count)
+        out = np.empty((count, len(x0)))
+        for j, x in enumerate(x0):
+            out[:, j] = self.deviation(x + rolled, rolled, j)
+        return out
 
     @property
     def shortest_wavelength(self) -> float:
@@ -335,6 +363,14 @@ class CombinedIrregularity(Irregularity):
             total = total + item.deviation(pos, trav, wheel)
         return total
 
+    def deviation_along(self, start, spacing: float, count: int) -> np.ndarray:
+        """Sum of the components' :meth:`Irregularity.deviation_along` [m]."""
+        total = None
+        for item in self.components:
+            part = item.deviation_along(start, spacing, count)
+            total = part if total is None else total + part
+        return total
+
     def describe(self) -> str:
         return " + ".join(item.describe() for item in self.components)
 
@@ -364,3 +400,109 @@ def sum_of_sines(x: np.ndarray, omega_1: float, d_omega: float, coeff: np.ndarra
         acc *= np.exp(1j * omega_1 * xc)
         out[start : start + chunk] = acc.imag
     return out.reshape(x.shape)
+
+
+def _along_points(start, spacing, count):
+    """Validated start positions and the distances rolled of :meth:`Irregularity.deviation_along`."""
+    x0 = np.atleast_1d(check_array_finite("start", start, "m")).astype(float)
+    if x0.ndim != 1:
+        raise ValueError(f"start must be one position per wheel [m], got shape {x0.shape}")
+    if not (isinstance(spacing, (int, float, np.floating)) and math.isfinite(spacing)):
+        raise ValueError(f"spacing must be a finite distance [m], got {spacing!r}")
+    count = check_integer("count", count, low=1)
+    return x0, float(spacing) * np.arange(count)
+
+
+#: Largest chirp phase ``theta n^2 / 2`` [rad] in a block of :func:`sum_of_sines_along`: its
+#: rounding (~1e-16 of it) then stays ~1e-14 rad, below the direct sum's own round-off.
+_CHIRP_PHASE_MAX = 32.0
+#: Most points or frequencies in one chirp-z block.
+_CHIRP_BLOCK_MAX = 16384
+#: Fewer terms than this are summed directly (the transform costs about as much as ~150 terms
+#: per point).
+_CHIRP_MIN_TERMS = 160
+
+
+def sum_of_sines_along(start, spacing: float, count: int, omega_1: float, d_omega: float,
+                       coeff: np.ndarray) -> np.ndarray:
+    r""":func:`sum_of_sines` at ``x_n = x_0 + n h``, ``n = 0..count-1``, for each start ``x_0``.
+
+    With equally spaced frequencies and points the sum
+    :math:`\sum_k c_k e^{i\Omega_k x_n} = e^{i\Omega_1 x_n}\sum_k c'_k w^{k n}`
+    (:math:`w = e^{i\Delta\Omega h}`, :math:`c'_k = c_k e^{i k \Delta\Omega x_0}`) is a chirp-z
+    transform. By Bluestein's identity :math:`k n = (k^2 + n^2 - (n - k)^2) / 2` it is a
+    convolution, done by FFT: ``O((count + N_f) log)`` operations instead of ``count N_f``.
+    Points and frequencies go in blocks small enough that the chirp's phase
+    :math:`\Delta\Omega h n^2 / 2` stays below :data:`_CHIRP_PHASE_MAX`, so the values are
+    those of the direct sum to ~1e-14 of the amplitude (a sum of fewer than
+    :data:`_CHIRP_MIN_TERMS` terms, or blocks too small to pay, are evaluated directly).
+
+    Parameters
+    ----------
+    start : array_like, shape (n_starts,)
+        First points [m].
+    spacing : float
+        Step ``h`` between points [m].
+    count : int
+        Points per start.
+    omega_1, d_omega : float
+        First frequency and frequency step [rad/m].
+    coeff : ndarray of complex
+        :math:`c_k = a_k e^{i\varphi_k}`.
+
+    Returns
+    -------
+    ndarray, shape (count, n_starts)
+        :math:`\sum_k a_k \sin(\Omega_k x_n + \varphi_k)`.
+    """
+    x0, rolled = _along_points(start, spacing, count)
+    nk = len(coeff)
+    theta = abs(d_omega * spacing)
+    span = int(math.sqrt(2.0 * _CHIRP_PHASE_MAX / theta)) if theta > 0 else 2 * _CHIRP_BLOCK_MAX
+    n_freq = min(nk, span // 2, _CHIRP_BLOCK_MAX)
+    n_points = min(count, span - n_freq, _CHIRP_BLOCK_MAX)
+    if nk < _CHIRP_MIN_TERMS or min(n_freq, n_points) < _CHIRP_MIN_TERMS:
+        return np.column_stack([sum_of_sines(x + rolled, omega_1, d_omega, coeff) for x in x0])
+    chirp = _Chirp(d_omega * spacing, n_freq, n_points)
+    out = np.zeros((count, len(x0)))
+    steps = np.arange(n_points)
+    for f in range(0, nk, n_freq):
+        part = coeff[f:f + n_freq]
+        k = np.arange(len(part))
+        omega_f = omega_1 + f * d_omega
+        # exp(i W (x0 + s h + m h)) as a product of factors shared by the wheels or the blocks
+        at_start = part[None, :] * np.exp(1j * d_omega * x0[:, None] * k[None, :])
+        along = np.exp(1j * (omega_f * spacing) * steps)
+        for s in range(0, count, n_points):
+            length = min(n_points, count - s)
+            shifted = at_start * np.exp(1j * (d_omega * spacing * s) * k)[None, :]
+            first = np.exp(1j * omega_f * (x0 + spacing * s))
+            out[s:s + length] += (first[:, None] * along[None, :length]
+                                  * chirp.transform(shifted, length)).imag.T
+    return out
+
+
+class _Chirp:
+    """Bluestein's chirp-z transform ``X_n = sum_k c_k w^(k n)``, ``w = exp(i theta)``, for up
+    to ``n_freq`` inputs and ``n_points`` outputs (the chirps and the kernel's FFT made once)."""
+
+    def __init__(self, theta: float, n_freq: int, n_points: int):
+        self.size = _fft.next_fast_len(n_freq + n_points - 1)
+        k = np.arange(n_freq, dtype=float)
+        self.pre = np.exp(0.5j * theta * k * k)
+        n = np.arange(n_points, dtype=float)
+        self.post = np.exp(0.5j * theta * n * n)
+        m = np.arange(-(n_freq - 1), n_points, dtype=float)
+        conv = np.exp(-0.5j * theta * m * m)
+        padded = np.zeros(self.size, complex)
+        padded[:n_points] = conv[n_freq - 1:]
+        if n_freq > 1:
+            padded[self.size - n_freq + 1:] = conv[:n_freq - 1]
+        self.kernel = _fft.fft(padded)
+
+    def transform(self, c: np.ndarray, length: int) -> np.ndarray:
+        """``X_n``, ``n = 0..length-1``, of the inputs ``c`` (rows of at most ``n_freq``)."""
+        buf = np.zeros((c.shape[0], self.size), complex)
+        buf[:, :c.shape[1]] = c * self.pre[:c.shape[1]]
+        out = _fft.ifft(_fft.fft(buf, axis=1) * self.kernel, axis=1)
+        return out[:, :length] * self.post[:length]

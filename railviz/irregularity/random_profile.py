@@ -9,7 +9,7 @@ import numpy as np
 
 from railviz._validation import check_array_finite, check_integer
 
-from .base import TWO_PI, Irregularity, evaluation_points, sum_of_sines
+from .base import TWO_PI, Irregularity, evaluation_points, sum_of_sines, sum_of_sines_along
 from .spectra import check_band, spectrum_info
 
 __all__ = ["RandomProfile"]
@@ -145,6 +145,12 @@ class RandomProfile(Irregularity):
         checked but do not matter (every wheel runs over the same profile)."""
         pos, _, _ = evaluation_points(position, travelled, wheel_index)
         return sum_of_sines(pos, float(self._omega[0]), self.d_omega, self._coeff)
+
+    def deviation_along(self, start, spacing: float, count: int) -> np.ndarray:
+        """``Z0`` [m] under wheels rolling in equal steps (see
+        :meth:`Irregularity.deviation_along`), by a chirp-z transform."""
+        return sum_of_sines_along(start, spacing, count, float(self._omega[0]), self.d_omega,
+                                  self._coeff)
 
     def describe(self) -> str:
         return (

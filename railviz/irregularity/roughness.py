@@ -20,7 +20,8 @@ import numpy as np
 from railviz._validation import check_array_finite, check_finite, check_integer
 from railviz.units import UM
 
-from .base import TWO_PI, Irregularity, evaluation_points, fmt_length, plain, sum_of_sines
+from .base import (TWO_PI, Irregularity, evaluation_points, fmt_length, plain, sum_of_sines,
+                   sum_of_sines_along)
 
 __all__ = [
     "ISO3095_WAVELENGTHS_CM",
@@ -387,6 +388,14 @@ class RoughnessProfile(Irregularity):
         """``Z0`` [m] at each wheel's own ``position`` (the same roughness for every wheel)."""
         pos, _, _ = evaluation_points(position, travelled, wheel_index)
         return self._evaluate(pos)
+
+    def deviation_along(self, start, spacing: float, count: int) -> np.ndarray:
+        """``Z0`` [m] under wheels rolling in equal steps (see
+        :meth:`Irregularity.deviation_along`), band by band with :func:`sum_of_sines_along`."""
+        total = np.zeros((count, np.size(start)))
+        for w1, step, coeff, _, _ in self._bands:
+            total += sum_of_sines_along(start, spacing, count, w1, step, coeff)
+        return total
 
     def describe(self) -> str:
         def name(spec):
