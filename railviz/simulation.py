@@ -20,6 +20,7 @@ Choices the paper leaves open, made here (see also docs/conventions.md):
 
 from __future__ import annotations
 
+import functools
 import math
 import time as _time
 from dataclasses import dataclass
@@ -410,14 +411,29 @@ def _divergence_cause(problem, integrator, res_stats) -> str:
     return (f"a contact force beyond 1000 times the static wheel load or an overflow; check the "
             f"irregularity's amplitude or try a smaller time step (e.g. dt = {dt / 2:g} s)")
 
+@functools.lru_cache(maxsize=1)
+def _blas_libraries():
+    """The loaded BLAS libraries, found once (looking them up costs ~10 ms)."""
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
+
+
+@functools.lru_cache(maxsize=16)
+def _butterworth(cutoff: float, dt: float) -> np.ndarray:
+    from scipy.signal import butter
+
+    return butter(4, cutoff, btype="low", fs=1.0 / dt, output="sos")
+
+
 def _lowpass(signal: np.ndarray, cutoff, dt: float) -> np.ndarray:
     """Zero-phase 4th-order Butterworth low-pass along time (``None``: a copy, unfiltered)."""
     n = signal.shape[0]
     if cutoff is None or n < 4:
         return signal.copy()
-    from scipy.signal import butter, sosfiltfilt
+    from scipy.signal import sosfiltfilt
 
-    sos = butter(4, cutoff, btype="low", fs=1.0 / dt, output="sos")
+    sos = _butterworth(float(cutoff), float(dt))
     return sosfiltfilt(sos, signal, axis=0, padlen=min(3 * (2 * len(sos) + 1), n - 1))
 
 
@@ -665,10 +681,8 @@ def simulate(
     SimulationDivergedError
         If the integration produces non-finite values; the message names a likely cause.
     """
-    from threadpoolctl import threadpool_limits
-
     # Multi-threaded BLAS is far slower than one thread for these small products.
-    with threadpool_limits(limits=1, user_api="blas"):
+    with _blas_libraries().limit(limits=1, user_api="blas"):
         run, points, integrator, options = _prepare(
             vehicle, track, speed, irregularity, dt=dt, n_modes=n_modes, initial=initial,
             filter_cutoff=filter_cutoff, gravity=gravity, callback=callback,

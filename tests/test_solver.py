@@ -65,7 +65,8 @@ def test_grid_solve_matches_dense(alcamo, layer, uniform, coeffs):
     # low-rank columns: 2 per chain end; per changed sleeper pad, mass, ballast (+ subgrade)
     ends, per_sleeper = (0, 3) if layer == "two-layer" else (4, 4)
     shear = 0 if layer == "two-layer" else 1
-    assert op.w_rows.shape[0] == ends + (0 if uniform else 4 * per_sleeper + shear)
+    assert op.end_e.shape[0] == ends
+    assert op.w_rows.shape[0] == (0 if uniform else 4 * per_sleeper + shear)
     s = dense_effective_matrix(sup, modes, coeffs)
     x = np.random.default_rng(1).standard_normal((s.shape[0], 3))
     ref = np.linalg.solve(s, x)
@@ -98,8 +99,12 @@ def test_track_flexibility_at_the_wheels_matches_dense(alcamo, uniform):
     yw = np.ascontiguousarray(modes.shapes(xw))
     ref = yw @ s_inv[:nk, :nk] @ yw.T
     flex = np.zeros((6, 6))
-    kernel._track_flexibility(op, xw, np.ascontiguousarray(yw.T), flex,
-                              np.zeros((op.m_bays - 1, 6)))
+    kmax = int(modes.wavenumber_index.max())
+    sk = np.ascontiguousarray(np.sin(np.arange(kmax + 1)[:, None] * np.pi * xw / track.length))
+    rail = kernel.Rail(modes.modal_stiffness, np.zeros(nk), modes.shape_amplitude,
+                       modes.wavenumber_index.astype(np.int64), kmax, float(track.length))
+    kernel._track_flexibility(op, rail, xw, sk, flex,
+                              np.zeros(kernel.flexibility_work_size(op, len(xw))))
     np.testing.assert_allclose(flex, ref, rtol=0, atol=1e-7 * np.abs(ref).max())
 
 

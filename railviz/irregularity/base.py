@@ -375,6 +375,10 @@ class CombinedIrregularity(Irregularity):
         return " + ".join(item.describe() for item in self.components)
 
 
+#: Up to this many points :func:`sum_of_sines` sums the terms directly.
+_FEW_POINTS = 16
+
+
 def sum_of_sines(x: np.ndarray, omega_1: float, d_omega: float, coeff: np.ndarray) -> np.ndarray:
     r"""Evaluate :math:`\sum_k a_k \sin(\Omega_k x + \varphi_k)` with equally spaced
     :math:`\Omega_k = \Omega_1 + (k-1)\Delta\Omega`.
@@ -387,6 +391,10 @@ def sum_of_sines(x: np.ndarray, omega_1: float, d_omega: float, coeff: np.ndarra
     points. ``|w| = 1`` keeps Horner's rule stable: the round-off is ~1e-13 of the amplitude.
     """
     flat = x.ravel()
+    if flat.size <= _FEW_POINTS:
+        # a few points: one vectorised pass over the terms beats Horner's loop over them
+        omega = omega_1 + d_omega * np.arange(len(coeff))
+        return (np.exp(1j * np.outer(flat, omega)) @ coeff).imag.reshape(x.shape)
     out = np.empty(flat.size)
     reversed_coeff = coeff[::-1]
     chunk = 8192

@@ -78,6 +78,12 @@ class ObservationPoints:
                              problem.supports.kp[idx].copy(), problem.supports.cp[idx].copy())
 
 
+def _symmetric(a: np.ndarray) -> np.ndarray:
+    """``(a + a^T) / 2``: an inverse of a symmetric matrix made exactly symmetric (the contact
+    flexibility it enters is read by rows as columns)."""
+    return 0.5 * (a + a.T)
+
+
 def _sleeper_rows(op, ns: int, idx) -> np.ndarray:
     """Rows that read physical sleeper values from stored (transformed) sleeper vectors."""
     rows = np.eye(ns)[idx]
@@ -204,7 +210,7 @@ class Integrator:
             np.ascontiguousarray(np.stack([m.damping for m in vm])),
             np.ascontiguousarray(np.stack([m.gravity_load for m in vm])),
             np.ascontiguousarray(np.stack(
-                [np.linalg.inv(np.diag(m.mass) + g1 * m.damping + b2 * m.stiffness)
+                [_symmetric(np.linalg.inv(np.diag(m.mass) + g1 * m.damping + b2 * m.stiffness))
                  for m in vm])))
         modes = pr.modes
         rail = kernel.Rail(modes.modal_stiffness, pr.rail_load, modes.shape_amplitude,

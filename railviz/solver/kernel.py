@@ -61,14 +61,29 @@ def _even_kernel(xi, step, value, slope, length):
 
 
 @numba.njit(inline="always", **_NB)
+def _dot(a, i, x):
+    """Row ``i`` of ``a`` times ``x``, in four interleaved partial sums (a single sum is
+    bound by the latency of the additions); the order is fixed, so results are repeatable."""
+    n = x.shape[0]
+    s0 = s1 = s2 = s3 = 0.0
+    j = 0
+    while j + 4 <= n:
+        s0 += a[i, j] * x[j]
+        s1 += a[i, j + 1] * x[j + 1]
+        s2 += a[i, j + 2] * x[j + 2]
+        s3 += a[i, j + 3] * x[j + 3]
+        j += 4
+    while j < n:
+        s0 += a[i, j] * x[j]
+        j += 1
+    return (s0 + s1) + (s2 + s3)
+
+
+@numba.njit(inline="always", **_NB)
 def _matvec(a, x, out):
     """``out = a x`` by loops: for the small products a BLAS call costs more than the work."""
     for i in range(a.shape[0]):
-        acc = 0.0
-        row = a[i]
-        for j in range(x.shape[0]):
-            acc += row[j] * x[j]
-        out[i] = acc
+        out[i] = _dot(a, i, x)
 
 
 # ----------------------------------------------------------------------------------------
@@ -77,15 +92,30 @@ def _matvec(a, x, out):
 
 @numba.njit(**_NB)
 def _block_solve(op, rq, rs, rb, aq, a_s, a_b, rho, force):
-    """``S0^-1 r``: independent per-j blocks; the end sleepers directly."""
+    """``S1^-1 r``: independent per-j blocks, the end sleepers directly, and the chain ends.
+
+    ``S1 = S0 + U_e C_e U_e^T`` (the shear springs to the end ballast masses) by the Woodbury
+    identity, with ``W_e^T r = U_e^T S0^-1 r`` read from the block solution and ``W_e``'s
+    per-j structure: a 4 x 4 correction folded into the block pass, ``O(M)``.
+    """
     mb = op.m_bays
     nk = rq.shape[0]
     rho[:] = 0.0
     for n in range(nk):
         j = op.group[n]
         if j > 0:
-            rho[j] += op.coupling[n] * op.d[n] * rq[n]
+            rho[j] += op.run_weight[n] * rq[n]
+    for i in (0, mb):
+        if op.two_layer:
+            a_s[i] = op.end_inv[0] * rs[i]
+            a_b[i] = 0.0
+        else:
+            a_s[i] = op.end_inv[0] * rs[i] + op.end_inv[1] * rb[i]
+            a_b[i] = op.end_inv[1] * rs[i] + op.end_inv[2] * rb[i]
     force[0] = 0.0
+    ends = op.end_e.shape[0] > 0
+    y1 = 0.0
+    y2 = 0.0
     for j in range(1, mb):
         rhs1 = rs[j] + op.h[j] * rho[j]
         if op.two_layer:
@@ -94,18 +124,30 @@ def _block_solve(op, rq, rs, rb, aq, a_s, a_b, rho, force):
         else:
             rhs2 = rb[j]
             x_s = op.inv11[j] * rhs1 + op.inv12[j] * rhs2
-            a_b[j] = op.inv12[j] * rhs1 + op.inv22[j] * rhs2
+            x_b = op.inv12[j] * rhs1 + op.inv22[j] * rhs2
+            a_b[j] = x_b
+            y1 += op.end_l[j] * x_b
+            y2 += op.end_r[j] * x_b
         a_s[j] = x_s
         force[j] = op.h[j] * (rho[j] - x_s)
+    if ends:
+        y0, y3 = a_b[0], a_b[mb]
+        e = op.end_e
+        z0 = e[0, 0] * y0 + e[0, 1] * y1 + e[0, 2] * y2 + e[0, 3] * y3
+        z1 = e[1, 0] * y0 + e[1, 1] * y1 + e[1, 2] * y2 + e[1, 3] * y3
+        z2 = e[2, 0] * y0 + e[2, 1] * y1 + e[2, 2] * y2 + e[2, 3] * y3
+        z3 = e[3, 0] * y0 + e[3, 1] * y1 + e[3, 2] * y2 + e[3, 3] * y3
+        for j in range(1, mb):
+            gam = op.end_l[j] * z1 + op.end_r[j] * z2
+            a_s[j] -= op.inv12[j] * gam
+            a_b[j] -= op.inv22[j] * gam
+            force[j] = op.h[j] * (rho[j] - a_s[j])
+        a_s[0] -= op.end_inv[1] * z0
+        a_b[0] -= op.end_inv[2] * z0
+        a_s[mb] -= op.end_inv[1] * z3
+        a_b[mb] -= op.end_inv[2] * z3
     for n in range(nk):
         aq[n] = op.d[n] * (rq[n] - op.coupling[n] * force[op.group[n]])
-    for i in (0, mb):
-        if op.two_layer:
-            a_s[i] = op.end_inv[0] * rs[i]
-            a_b[i] = 0.0
-        else:
-            a_s[i] = op.end_inv[0] * rs[i] + op.end_inv[1] * rb[i]
-            a_b[i] = op.end_inv[1] * rs[i] + op.end_inv[2] * rb[i]
 
 
 @numba.njit(**_NB)
@@ -204,6 +246,32 @@ def solve_stored(op, x):
 
 
 @numba.njit(**_NB)
+def _chain_end_forces(op, b, vb, rb):
+    """Subtract the shear springs to the end ballast masses, ``U_e (K_e U_e^T b + C_e ...)``."""
+    mb = op.m_bays
+    k1 = k2 = c1 = c2 = 0.0
+    for j in range(1, mb):
+        k1 += op.end_l[j] * b[j]
+        k2 += op.end_r[j] * b[j]
+        c1 += op.end_l[j] * vb[j]
+        c2 += op.end_r[j] * vb[j]
+    k0, k3, c0, c3 = b[0], b[mb], vb[0], vb[mb]
+    ek, ec = op.end_ck, op.end_cc
+    z0 = (ek[0, 0] * k0 + ek[0, 1] * k1 + ek[0, 2] * k2 + ek[0, 3] * k3
+          + ec[0, 0] * c0 + ec[0, 1] * c1 + ec[0, 2] * c2 + ec[0, 3] * c3)
+    z1 = (ek[1, 0] * k0 + ek[1, 1] * k1 + ek[1, 2] * k2 + ek[1, 3] * k3
+          + ec[1, 0] * c0 + ec[1, 1] * c1 + ec[1, 2] * c2 + ec[1, 3] * c3)
+    z2 = (ek[2, 0] * k0 + ek[2, 1] * k1 + ek[2, 2] * k2 + ek[2, 3] * k3
+          + ec[2, 0] * c0 + ec[2, 1] * c1 + ec[2, 2] * c2 + ec[2, 3] * c3)
+    z3 = (ek[3, 0] * k0 + ek[3, 1] * k1 + ek[3, 2] * k2 + ek[3, 3] * k3
+          + ec[3, 0] * c0 + ec[3, 1] * c1 + ec[3, 2] * c2 + ec[3, 3] * c3)
+    rb[0] -= z0
+    rb[mb] -= z3
+    for j in range(1, mb):
+        rb[j] -= op.end_l[j] * z1 + op.end_r[j] * z2
+
+
+@numba.njit(**_NB)
 def _track_rhs(op, q, vq, s, vs, b, vb, rq, rs, rb, wr, wv, pad, tmp, tmp2):
     """``F - C v - K u`` of the track on stored vectors (no contact forces)."""
     nk, ns = q.shape[0], s.shape[0]
@@ -249,6 +317,8 @@ def _track_rhs(op, q, vq, s, vs, b, vb, rq, rs, rb, wr, wv, pad, tmp, tmp2):
     pad[0] = 0.0
     for n in range(nk):
         rq[n] = grav[n] - op.om2[n] * q[n] - op.coupling[n] * pad[op.group[n]]
+    if op.end_e.shape[0] > 0:
+        _chain_end_forces(op, b, vb, rb)
     r = op.u_rows.shape[0]
     if r == 0:
         return
@@ -263,75 +333,140 @@ def _track_rhs(op, q, vq, s, vs, b, vb, rq, rs, rb, wr, wv, pad, tmp, tmp2):
     _low_rank_sub(op.u_rows, op.u_lo, op.u_hi, zz, rq, rs, rb, op.two_layer, True)
 
 
+@numba.njit(inline="always", **_NB)
+def _fold(xi, length):
+    """``xi`` in [-l, 2 l] folded onto [0, l], and the sign of an odd 2 l periodic function."""
+    sign = 1.0
+    if xi < 0.0:
+        xi = -xi
+        sign = -1.0
+    if xi > length:
+        xi = 2.0 * length - xi
+        sign = -sign
+    return xi, sign
+
+
+@numba.njit(inline="always", **_NB)
+def _table_row(xi, step, table, out):
+    """Cubic Hermite interpolation of every column of ``table`` (values, then slopes) at xi."""
+    nc = out.shape[0]
+    u = xi / step
+    m = min(int(u), table.shape[0] - 2)
+    if m < 0:
+        m = 0
+    t = u - m
+    t2 = t * t
+    t3 = t2 * t
+    h00 = 2.0 * t3 - 3.0 * t2 + 1.0
+    h10 = (t3 - 2.0 * t2 + t) * step
+    h01 = 3.0 * t2 - 2.0 * t3
+    h11 = (t3 - t2) * step
+    for c in range(nc):
+        out[c] = (h00 * table[m, c] + h10 * table[m, nc + c] + h01 * table[m + 1, c]
+                  + h11 * table[m + 1, nc + c])
+
+
+def flexibility_work_size(op, n_wheels: int) -> int:
+    """Length of the scratch array :func:`_track_flexibility` needs."""
+    return (2 * n_wheels + 14 + 2 * op.psi_value.shape[0] * n_wheels
+            + 2 * op.extra_tau.shape[0] * n_wheels)
+
+
 @numba.njit(**_NB)
-def _track_flexibility(op, xw, ywt, flex, vbuf):
+def _track_flexibility(op, rail, xw, sk, flex, work):
     """``Y_w^T S^-1_qq Y_w``: rail displacement at each wheel per unit force at each wheel.
 
-    Grid solve: the modal part from the tabulated kernel, the supports through the per-j
-    factors (``V^T diag(tau) V``), the low-rank corrections from tabulated responses.
-    ``ywt[n, j]`` is mode ``n`` at wheel ``j``; ``vbuf`` has shape (M - 1, n_wheels).
+    Grid solve: the rail's modal part and the supports' part from tables of one variable
+    (:func:`railviz.solver.operators._support_tables`), the low-rank corrections from
+    tabulated responses. ``sk[k, w]`` is ``sin(k pi x_w / l)``; ``work`` is scratch of
+    :func:`flexibility_work_size`.
     """
     nw = xw.shape[0]
-    nk = ywt.shape[0]
+    nk = rail.amp.shape[0]
     if not op.grid:
-        tmp = np.dot(op.dense_inv[:nk, :nk], ywt)
-        flex[:, :] = np.dot(ywt.T, tmp)
+        ywt = np.empty((nk, nw))
+        for n in range(nk):
+            for w in range(nw):
+                ywt[n, w] = rail.amp[n] * sk[rail.kidx[n], w]
+        full = np.dot(ywt.T, np.dot(np.ascontiguousarray(op.dense_inv[:nk, :nk]), ywt))
+        flex[:, :] = 0.5 * (full + full.T)  # exactly symmetric, as the grid solve's
         return
     length = op.length
+    step = op.table_step
+    nx = op.extra_tau.shape[0]
+    r = op.psi_value.shape[0]
+    cph = work[:nw]
+    sph = work[nw:2 * nw]
+    vd = work[2 * nw:2 * nw + 7]
+    vs = work[2 * nw + 7:2 * nw + 14]
+    at = 2 * nw + 14
+    psi = work[at:at + r * nw].reshape((r, nw))
+    epsi = work[at + r * nw:at + 2 * r * nw].reshape((r, nw))
+    at += 2 * r * nw
+    main = work[at:at + nx * nw].reshape((nx, nw))
+    extra = work[at + nx * nw:at + 2 * nx * nw].reshape((nx, nw))
+    for a in range(nw):
+        ph = op.phase_scale * xw[a]
+        cph[a] = math.cos(ph)
+        sph[a] = math.sin(ph)
     for a in range(nw):
         for b in range(a + 1):
-            v = (_even_kernel(xw[a] - xw[b], op.table_step, op.kernel_value, op.kernel_slope,
-                              length)
-                 - _even_kernel(xw[a] + xw[b], op.table_step, op.kernel_value,
-                                op.kernel_slope, length))
+            xd, sd = _fold(xw[a] - xw[b], length)
+            xs, ss = _fold(xw[a] + xw[b], length)
+            _table_row(xd, step, op.flex_table, vd)
+            _table_row(xs, step, op.flex_table, vs)
+            ca, sa, cb, sb = cph[a], sph[a], cph[b], sph[b]
+            c_dif = ca * cb + sa * sb  # cos(phi_a - phi_b)
+            s_dif = sa * cb - ca * sb
+            c_sum = ca * cb - sa * sb
+            s_sum = sa * cb + ca * sb
+            part_d = (vd[1] + (ca + cb) * vd[3] + (sa - sb) * sd * vd[4]
+                      + c_dif * vd[5] + s_dif * sd * vd[6])
+            part_s = (vs[1] + (ca + cb) * vs[3] + (sa + sb) * ss * vs[4]
+                      + c_sum * vs[5] + s_sum * ss * vs[6])
+            v = (vd[0] - vs[0]) - 0.5 * (part_d - part_s)
             flex[a, b] = v
             flex[b, a] = v
-    mb = op.m_bays
-    vbuf[:, :] = 0.0
-    # modes fold onto j in runs of consecutive indices (up, then down, ...)
-    for g in range(op.run_start.shape[0]):
-        n0, j0, step = op.run_start[g], op.run_j0[g], op.run_step[g]
-        for t in range(op.run_length[g]):
-            c = op.run_weight[n0 + t]
-            row = vbuf[j0 + step * t]
-            ys = ywt[n0 + t]
-            for w in range(nw):
-                row[w] += c * ys[w]
-    for j in range(mb - 1):
-        st = op.sqrt_tau[j + 1]
-        for w in range(nw):
-            vbuf[j, w] *= st
-    if nw > 8:
-        flex -= np.dot(vbuf.T, vbuf)
-    else:  # a BLAS call costs more than this
+    if nx > 0:
+        main[:, :] = 0.0
+        extra[:, :] = 0.0
+        for e in range(op.extra_k.shape[0]):
+            k, slot, c = op.extra_k[e], op.extra_slot[e], op.extra_weight[e]
+            if op.extra_part[e]:
+                for w in range(nw):
+                    extra[slot, w] += c * sk[k, w]
+            else:
+                for w in range(nw):
+                    main[slot, w] += c * sk[k, w]
         for a in range(nw):
-            for b in range(a, nw):
+            for b in range(a + 1):
                 acc = 0.0
-                for j in range(mb - 1):
-                    acc += vbuf[j, a] * vbuf[j, b]
+                for j in range(nx):
+                    acc += op.extra_tau[j] * (extra[j, a] * (main[j, b] + extra[j, b])
+                                              + main[j, a] * extra[j, b])
                 flex[a, b] -= acc
                 if b != a:
                     flex[b, a] -= acc
-    r = op.psi_value.shape[0]
     if r == 0:
         return
-    psi = np.empty((r, nw))
     for l in range(r):
         for w in range(nw):
             psi[l, w] = _hermite(xw[w] / op.table_step, op.table_step, op.psi_value[l],
                                  op.psi_slope[l])
-    epsi = np.zeros((r, nw))
+    epsi[:, :] = 0.0
     for l in range(r):
         for m in range(r):
-            e = op.e_small[l, m]
+            e = op.flex_e[l, m]
             for w in range(nw):
                 epsi[l, w] += e * psi[m, w]
     for a in range(nw):
-        for b in range(nw):
+        for b in range(a + 1):
             acc = 0.0
             for l in range(r):
                 acc += psi[l, a] * epsi[l, b]
             flex[a, b] -= acc
+            if b != a:
+                flex[b, a] -= acc
 
 
 # ----------------------------------------------------------------------------------------
@@ -339,11 +474,10 @@ def _track_flexibility(op, xw, ywt, flex, vbuf):
 # ----------------------------------------------------------------------------------------
 
 @numba.njit(**_NB)
-def _small_solve(a, b):
-    """Solve ``a x = b`` by Gaussian elimination with partial pivoting."""
-    n = b.shape[0]
-    m = a.copy()
-    x = b.copy()
+def _small_solve(m, x):
+    """Solve ``m y = x`` by Gaussian elimination with partial pivoting, in place: ``x``
+    becomes ``y``, ``m`` is overwritten."""
+    n = x.shape[0]
     for c in range(n):
         p = c
         best = abs(m[c, c])
@@ -371,7 +505,19 @@ def _small_solve(a, b):
         for k in range(c + 1, n):
             s -= m[c, k] * x[k]
         x[c] = s / m[c, c]
-    return x
+
+
+@numba.njit(inline="always", **_NB)
+def _compression(zfree, flex, z0row, p, out):
+    """``out = zfree - Z0 - flex p``, the wheel-rail compressions [m] (``flex`` symmetric, read
+    by rows so that the wheels vectorise)."""
+    nw = p.shape[0]
+    for a in range(nw):
+        out[a] = zfree[a] - z0row[a]
+    for b in range(nw):
+        pb = p[b]
+        for a in range(nw):
+            out[a] -= flex[b, a] * pb
 
 
 @numba.njit(**_NB)
@@ -379,10 +525,9 @@ def _newton_contact(zfree, flex, hertz, z0row, p, tol, max_iter, resid, deriv, j
     """Contact forces ``P = C_H max(0, zfree - Z0 - flex P)^(3/2)`` by Newton; iterations."""
     nw = p.shape[0]
     for it in range(max_iter):
+        _compression(zfree, flex, z0row, p, resid)
         for a in range(nw):
-            d = zfree[a] - z0row[a]
-            for b in range(nw):
-                d -= flex[a, b] * p[b]
+            d = resid[a]
             if d > 0.0:
                 sq = math.sqrt(d)
                 resid[a] = p[a] - hertz[a] * d * sq
@@ -394,12 +539,12 @@ def _newton_contact(zfree, flex, hertz, z0row, p, tol, max_iter, resid, deriv, j
             for b in range(nw):
                 jac[a, b] = deriv[a] * flex[a, b]
             jac[a, a] += 1.0
-        dp = _small_solve(jac, resid)
+        _small_solve(jac, resid)  # resid becomes the Newton step
         biggest = 0.0
         for a in range(nw):
-            p[a] -= dp[a]
-            if abs(dp[a]) > biggest:
-                biggest = abs(dp[a])
+            p[a] -= resid[a]
+            if abs(resid[a]) > biggest:
+                biggest = abs(resid[a])
         if biggest <= tol:
             return it + 1, True
     return max_iter, False
@@ -424,14 +569,14 @@ def _correct(xt, vt, a, bdt2, gdt, x, v):
 
 
 @numba.njit(**_NB)
-def _wheel_shapes(rail, xw, sk, ywt):
-    """Mode shapes under the wheels ``ywt[n, j] = Y_n(x_j)``, by the Chebyshev recurrence.
+def _wheel_sines(rail, xw, sk, c2):
+    """``sk[k, j] = sin(k pi x_j / l)`` under the wheels, by the Chebyshev recurrence.
 
     The recurrence runs over ``k`` with the wheels innermost, so the wheels' independent
-    chains overlap in the pipeline.
+    chains overlap in the pipeline. Mode ``n`` at wheel ``j`` is ``A_n sk[k_n, j]``; ``c2``
+    scratch of ``n_w``.
     """
     nw = xw.shape[0]
-    c2 = np.empty(nw)
     for j in range(nw):
         theta = math.pi * xw[j] / rail.length
         c2[j] = 2.0 * math.cos(theta)
@@ -440,17 +585,34 @@ def _wheel_shapes(rail, xw, sk, ywt):
     for k in range(2, rail.kmax + 1):
         for j in range(nw):
             sk[k, j] = c2[j] * sk[k - 1, j] - sk[k - 2, j]
-    for n in range(ywt.shape[0]):
-        a = rail.amp[n]
-        k = rail.kidx[n]
-        for j in range(nw):
-            ywt[n, j] = a * sk[k, j]
 
 
 @numba.njit(**_NB)
-def _vehicle_free(veh, ut, vt, av0):
-    """Vehicle accelerations without contact forces, ``S_v^-1 (F - C v~ - K u~)``."""
-    rv = np.empty(10)
+def _rail_at_wheels(rail, uq, sk, by_k, zr):
+    """``zr[j] = sum_n Y_n(x_j) uq[n]``, summed per wavenumber: ``O(K + k_max n_w)``."""
+    by_k[:] = 0.0
+    for n in range(uq.shape[0]):
+        by_k[rail.kidx[n]] += rail.amp[n] * uq[n]
+    zr[:] = 0.0
+    for k in range(1, rail.kmax + 1):
+        c = by_k[k]
+        for j in range(zr.shape[0]):
+            zr[j] += c * sk[k, j]
+
+
+@numba.njit(**_NB)
+def _add_wheel_forces(rail, p, sk, by_k, rq):
+    """``rq[n] += sum_j Y_n(x_j) p[j]``, summed per wavenumber."""
+    for k in range(1, rail.kmax + 1):
+        by_k[k] = _dot(sk, k, p)
+    for n in range(rq.shape[0]):
+        rq[n] += rail.amp[n] * by_k[rail.kidx[n]]
+
+
+@numba.njit(**_NB)
+def _vehicle_free(veh, ut, vt, av0, rv):
+    """Vehicle accelerations without contact forces, ``S_v^-1 (F - C v~ - K u~)``; ``rv``
+    scratch of 10."""
     for iv in range(ut.shape[0]):
         for r in range(10):
             acc = veh.gv[iv, r]
@@ -465,19 +627,16 @@ def _vehicle_free(veh, ut, vt, av0):
 
 
 @numba.njit(**_NB)
-def _record(row, probes, st, records, flex, zfree, z0row):
-    """Store the time histories of this step."""
+def _record(row, probes, st, records, flex, zfree, z0row, work):
+    """Store the time histories of this step; ``work`` scratch of shape (3, n_points)."""
     nw = st.p.shape[0]
     for a in range(nw):
         records.p[row, a] = st.p[a]
-        d = zfree[a] - z0row[a]
-        for b in range(nw):
-            d -= flex[a, b] * st.p[b]
-        records.delta[row, a] = d
+    _compression(zfree, flex, z0row, st.p, records.delta[row])
     records.uv[row] = st.uv
     records.av[row] = st.av
     npt = probes.kp.shape[0]
-    w, wd, vs = np.empty(npt), np.empty(npt), np.empty(npt)
+    w, wd, vs = work[0], work[1], work[2]
     _matvec(probes.shapes, st.q, records.rail_d[row])
     _matvec(probes.shapes, st.aq, records.rail_a[row])
     _matvec(probes.sleeper_rows, st.s, records.sleeper_d[row])
@@ -539,16 +698,19 @@ def advance(step0, n_steps, scheme, rail, op, veh, contact, probes, st, records,
     ut_v, vt_v, av0 = np.empty((nveh, 10)), np.empty((nveh, 10)), np.empty((nveh, 10))
     qt, vqt, rq, uq = np.empty(nk), np.empty(nk), np.empty(nk), np.empty(nk)
     stt, vst, bt, vbt = np.empty(ns), np.empty(ns), np.empty(ns), np.empty(ns)
-    rs, rb, dummy = np.empty(ns), np.zeros(ns), np.zeros(ns)
+    rs, rb, scratch_s, scratch_b = np.empty(ns), np.zeros(ns), np.zeros(ns), np.zeros(ns)
     wr, wv, pad, rho, force = (np.zeros(mb), np.zeros(mb), np.zeros(mb), np.zeros(mb),
                                np.zeros(mb))
     tmp, tmp2, z = np.zeros(r), np.zeros(r), np.zeros(r)
     sk = np.empty((rail.kmax + 1, nw))
-    ywt = np.empty((nk, nw))
+    by_k = np.zeros(rail.kmax + 1)
     xw, zfree, zr = np.empty(nw), np.empty(nw), np.empty(nw)
     flex = np.empty((nw, nw))
-    vbuf = np.empty((max(mb - 1, 1), nw))
     resid, deriv, jac = np.empty(nw), np.empty(nw), np.empty((nw, nw))
+    rv, c2 = np.empty(10), np.empty(nw)
+    rec_work = np.empty((3, probes.kp.shape[0]))
+    flex_work = np.empty(2 * nw + 14 + 2 * op.psi_value.shape[0] * nw
+                         + 2 * op.extra_tau.shape[0] * nw)
     for step in range(n_steps):
         row = step0 + step + 1
         for iv in range(nveh):
@@ -558,21 +720,16 @@ def advance(step0, n_steps, scheme, rail, op, veh, contact, probes, st, records,
         _predict(st.b, st.vb, st.a_b, dt, pdt2, pgdt, bt, vbt)
         for j in range(nw):
             xw[j] = contact.x0[j] + contact.speed * row * dt
-        _wheel_shapes(rail, xw, sk, ywt)
+        _wheel_sines(rail, xw, sk, c2)
 
         # Track response without contact forces, read at the wheels.
         _track_rhs(op, qt, vqt, stt, vst, bt, vbt, rq, rs, rb, wr, wv, pad, tmp, tmp2)
-        _solve(op, rq, rs, rb, uq, dummy, dummy, False, rho, force, tmp, z)
+        _solve(op, rq, rs, rb, uq, scratch_s, scratch_b, False, rho, force, tmp, z)
         for n in range(nk):
             uq[n] = qt[n] + bdt2 * uq[n]
-        _track_flexibility(op, xw, ywt, flex, vbuf)
-        _vehicle_free(veh, ut_v, vt_v, av0)
-        zr[:] = 0.0
-        for n in range(nk):
-            un = uq[n]
-            yn = ywt[n]
-            for a in range(nw):
-                zr[a] += un * yn[a]
+        _track_flexibility(op, rail, xw, sk, flex, flex_work)
+        _vehicle_free(veh, ut_v, vt_v, av0, rv)
+        _rail_at_wheels(rail, uq, sk, by_k, zr)
         _contact_setup(veh, ut_v, bdt2, av0, zr, zfree, flex)
         z0row = contact.z0[row]
         iters, converged = _newton_contact(zfree, flex, contact.hertz, z0row, st.p,
@@ -591,12 +748,7 @@ def advance(step0, n_steps, scheme, rail, op, veh, contact, probes, st, records,
             stats[2] += 1
 
         # Accelerations with the converged contact forces.
-        for n in range(nk):
-            yn = ywt[n]
-            acc = 0.0
-            for a in range(nw):
-                acc += yn[a] * st.p[a]
-            rq[n] += acc
+        _add_wheel_forces(rail, st.p, sk, by_k, rq)
         _solve(op, rq, rs, rb, st.aq, st.a_s, st.a_b, True, rho, force, tmp, z)
         for iv in range(nveh):
             for k in range(10):
@@ -610,7 +762,7 @@ def advance(step0, n_steps, scheme, rail, op, veh, contact, probes, st, records,
         _correct(stt, vst, st.a_s, bdt2, gdt, st.s, st.vs)
         _correct(bt, vbt, st.a_b, bdt2, gdt, st.b, st.vb)
 
-        _record(row, probes, st, records, flex, zfree, z0row)
+        _record(row, probes, st, records, flex, zfree, z0row, rec_work)
         if not _finite_step(st, records, row, contact.p_ref):
             stats[4] = 1
             stats[5] = row

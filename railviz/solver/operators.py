@@ -74,15 +74,28 @@ TrackOperator = namedtuple("TrackOperator", [
     "kp", "cp", "kb", "cb",      # common pad and ballast stiffness and damping
     "lam_k", "lam_c",            # (M,) ballast chain + subgrade per j (stiffness, damping)
     "end_k", "end_c",            # subgrade + one shear spring at an end ballast mass
-    "u_rows", "u_lo", "u_hi",  # (r, n) low-rank columns U (transformed) as rows, nonzero span
+    "end_l", "end_r",  # (M,) DST-I of the unit vectors at ballast masses 1 and M - 1
+    "end_e",         # (4, 4) (I + C_e U_e^T W_e)^-1 C_e of the chain-end columns U_e (ballast
+                     # masses 0, 1, M - 1, M; W_e = S0^-1 U_e); (0, 0) without ballast masses
+    "end_ck", "end_cc",  # (4, 4) stiffness and damping of the chain-end columns
+    "u_rows", "u_lo", "u_hi",  # (r, n) other low-rank columns U (transformed) as rows, span
     "ck", "cc",      # (r, r) their stiffness and damping parts
-    "w_rows", "w_lo", "w_hi",  # (r, n) S0^-1 U (transformed) as rows, nonzero span
+    "w_rows", "w_lo", "w_hi",  # (r, n) S1^-1 U (transformed) as rows, nonzero span; S1 = S0
+                     # with the chain ends
     "e_small",       # (r, r) (I + C U^T W)^-1 C
+    "flex_e",        # (p, p) the low-rank matrix of the wheel flexibility (rows of psi)
     "gravity_t",     # (n,) gravity load, transformed
     "dense_inv", "dense_k", "dense_c",  # dense fall-back (1 x 1 otherwise)
     "table_step",    # spacing of the tabulated responses [m]
     "kernel_value", "kernel_slope",  # (m+1,) c(xi) = sum_n A_n^2/2 d_n cos(k_n pi xi / l)
-    "psi_value", "psi_slope",        # (r, m+1) sum_n W_qn,l Y_n(x) on [0, l]
+    "flex_table",    # (m+1, 14) on xi_i = i l / m: values then slopes of c(xi) and of the real
+                     # and imaginary parts of T_00, T_01, T_11 (see _support_tables)
+    "phase_scale",   # 2 pi M / l: phi = 2 pi x / l_s of a wheel at x
+    "extra_tau", "extra_slot", "extra_k", "extra_part", "extra_weight",  # modes beyond 2 M
+                     # in the wheel flexibility: tau_j of their groups, per mode: group slot,
+                     # wavenumber, 0 (k < 2 M) / 1 (k > 2 M), d c A
+    "psi_value", "psi_slope",        # (p, m+1) sum_n W_qn,l Y_n(x) on [0, l] of the chain-end
+                     # columns at ballast masses 1 and M - 1 (W_e) and the other columns (W)
     "length",        # rail length l [m]
 ])
 
@@ -228,33 +241,39 @@ def _grid_corrections(sup: SupportArrays, modes: RailModes, refs: dict):
         cc.append(dc)
         ck.append(dk)
 
-    def differs(a, b):
-        return abs(a - b) > 1e-12 * max(abs(a), abs(b), 1e-300)
+    def differs(name):
+        """Per sleeper (or shear spring): does the value differ from the common one?"""
+        a = np.asarray(getattr(sup, name), dtype=float)
+        b = refs[name]
+        return np.abs(a - b) > 1e-12 * np.maximum(np.maximum(np.abs(a), abs(b)), 1e-300)
 
     sd = lambda i: nk + i  # noqa: E731
     bd = lambda i: nk + ns + i  # noqa: E731
-    for i in range(ns):
-        if differs(sup.kp[i], refs["kp"]) or differs(sup.cp[i], refs["cp"]):
+    pad = differs("kp") | differs("cp")
+    mass = differs("ms")
+    bal = differs("kb") | differs("cb")
+    sub = np.zeros(ns, bool) if two else differs("mb") | differs("kf") | differs("cf")
+    for i in np.flatnonzero(pad | mass | bal | sub):
+        if pad[i]:
             col = unit((sd(i), -1.0))
             col[:nk] = modes.shapes([sup.x[i]])[0]
             add(col, dc=sup.cp[i] - refs["cp"], dk=sup.kp[i] - refs["kp"])
-        if differs(sup.ms[i], refs["ms"]):
+        if mass[i]:
             add(unit((sd(i), 1.0)), dm=sup.ms[i] - refs["ms"])
-        ballast = unit((sd(i), 1.0)) if two else unit((sd(i), 1.0), (bd(i), -1.0))
-        if differs(sup.kb[i], refs["kb"]) or differs(sup.cb[i], refs["cb"]):
+        if bal[i]:
+            ballast = unit((sd(i), 1.0)) if two else unit((sd(i), 1.0), (bd(i), -1.0))
             add(ballast, dc=sup.cb[i] - refs["cb"], dk=sup.kb[i] - refs["kb"])
-        if two:
-            continue
-        if any(differs(getattr(sup, a)[i], refs[a]) for a in ("mb", "kf", "cf")):
+        if sub[i]:
             add(unit((bd(i), 1.0)), dm=sup.mb[i] - refs["mb"], dc=sup.cf[i] - refs["cf"],
                 dk=sup.kf[i] - refs["kf"])
     blocks = []  # 2 x 2 blocks of the end shear pairs, appended after the rank-one columns
     if not two:
+        shear = differs("kw") | differs("cw")
         for i in range(ns - 1):
             if i == 0 or i == ns - 2:
                 # S0 holds the common spring on each node's diagonal, no coupling.
                 blocks.append((unit((bd(i), 1.0)), unit((bd(i + 1), 1.0)), i))
-            elif differs(sup.kw[i], refs["kw"]) or differs(sup.cw[i], refs["cw"]):
+            elif shear[i]:
                 add(unit((bd(i), 1.0), (bd(i + 1), -1.0)), dc=sup.cw[i] - refs["cw"],
                     dk=sup.kw[i] - refs["kw"])
     r1 = len(cols)
@@ -335,18 +354,25 @@ def _dense_operator(sup, modes, coeffs, gravity_load, step, k_value, k_slope, m)
         False, sup.two_layer, ns, 0, 1.0 / (coeffs[0] + coeffs[2] * modes.modal_stiffness),
         np.zeros(nk, np.int64), np.zeros(nk), z1, z1, z1, z1, np.zeros(3), z1,
         *_fold_runs(np.zeros(nk, np.int64), np.zeros(nk)), modes.modal_stiffness,
-        0.0, 0.0, 0.0, 0.0, z1, z1, 0.0, 0.0,
+        0.0, 0.0, 0.0, 0.0, z1, z1, 0.0, 0.0, z1, z1, *[np.zeros((0, 0))] * 3,
         *_rows(np.zeros((n, 0))), np.zeros((0, 0)), np.zeros((0, 0)), *_rows(np.zeros((n, 0))),
-        np.zeros((0, 0)),
+        np.zeros((0, 0)), np.zeros((0, 0)),
         np.asarray(gravity_load, float), np.ascontiguousarray(0.5 * (inv + inv.T)),
         dense_effective_matrix(sup, modes, (0.0, 0.0, 1.0)),
         dense_effective_matrix(sup, modes, (0.0, 1.0, 0.0)),
-        step, k_value, k_slope, np.zeros((0, m + 1)), np.zeros((0, m + 1)),
-        float(modes.length))
+        step, k_value, k_slope, np.zeros((1, 14)), 0.0, *_no_extra(),
+        np.zeros((0, m + 1)), np.zeros((0, m + 1)), float(modes.length))
+
+
+def _no_extra():
+    z = np.zeros(0)
+    zi = np.zeros(0, dtype=np.int64)
+    return z, zi, zi, zi, z
 
 
 def build_track_operator(sup: SupportArrays, modes: RailModes, coeffs,
-                         gravity_load: np.ndarray | None = None) -> TrackOperator:
+                         gravity_load: np.ndarray | None = None,
+                         fold_chain_ends: bool = True) -> TrackOperator:
     """Factorise the track's effective matrix ``a_m M + a_c C + a_k K``.
 
     Parameters
@@ -359,6 +385,9 @@ def build_track_operator(sup: SupportArrays, modes: RailModes, coeffs,
         ``(a_m, a_c, a_k)`` [-, s, s^2].
     gravity_load : ndarray, optional
         Gravity load on the track DOFs (physical order) [N]; zeros if omitted.
+    fold_chain_ends : bool, optional
+        Solve the shear springs to the end ballast masses inside the block solve (``O(M)``,
+        default) rather than as four more low-rank columns (``O(K + N)`` each).
 
     Returns
     -------
@@ -386,32 +415,119 @@ def build_track_operator(sup: SupportArrays, modes: RailModes, coeffs,
     lam_k = refs["kf"] + 2.0 * refs["kw"] * (1.0 - cosj)
     lam_c = refs["cf"] + 2.0 * refs["cw"] * (1.0 - cosj)
     layout = (True, sup.two_layer, ns, mb)
-    r = u.shape[1]
+    # the DST-I of unit vectors at interior ballast masses 1 and M - 1
+    end_l = np.zeros(mb)
+    end_l[1:] = math.sqrt(2.0 / mb) * np.sin(np.arange(1, mb) * np.pi / mb)
+    end_r = end_l * np.where(np.arange(mb) % 2 == 1, 1.0, -1.0)
+    empty = np.zeros((0, 0))
     base = TrackOperator(
         True, sup.two_layer, ns, mb, d, group, coupling, h, inv11, inv12, inv22, end_inv,
         sqrt_tau, *_fold_runs(group, d * coupling), modes.modal_stiffness,
         refs["kp"], refs["cp"], refs["kb"], refs["cb"],
         lam_k, lam_c, refs["kf"] + refs["kw"], refs["cf"] + refs["cw"],
-        *_rows(np.zeros((n, 0))), np.zeros((0, 0)), np.zeros((0, 0)), *_rows(np.zeros((n, 0))),
-        np.zeros((0, 0)), transform(layout, f), np.zeros((1, 1)), np.zeros((1, 1)),
-        np.zeros((1, 1)), step, k_value, k_slope, np.zeros((0, m + 1)), np.zeros((0, m + 1)),
-        float(modes.length))
-    if r == 0:
-        return base
-    u_t = np.ascontiguousarray(transform(layout, u))
-    w = np.column_stack([kernel.solve_stored(base, u_t[:, i]) for i in range(r)])
+        end_l, end_r, empty, empty, empty,
+        *_rows(np.zeros((n, 0))), empty, empty, *_rows(np.zeros((n, 0))), empty, empty,
+        transform(layout, f), np.zeros((1, 1)), np.zeros((1, 1)),
+        np.zeros((1, 1)), step, k_value, k_slope,
+        *_support_tables(modes, group, d * coupling, sqrt_tau, k_value, k_slope, m),
+        np.zeros((0, m + 1)), np.zeros((0, m + 1)), float(modes.length))
     am, ac, ak = coeffs
     c = am * c_m + ac * c_c + ak * c_k
-    e_small = np.linalg.solve(np.eye(r) + c @ (u_t.T @ w), c)
-    psi_v, psi_s = np.empty((r, m + 1)), np.empty((r, m + 1))
-    for i in range(r):
-        psi_v[i], psi_s[i] = _sine_table(_by_index(modes, w[:nk, i] * modes.shape_amplitude),
+    n_end = 0 if sup.two_layer or not fold_chain_ends else 4  # chain-end columns come last
+    r = u.shape[1] - n_end
+    u_t = np.ascontiguousarray(transform(layout, u))
+    psi_cols, psi_blocks = [], []
+    if n_end:
+        # S1 = S0 + U_e C_e U_e^T, solved by the block solve with a 4 x 4 correction
+        e = slice(r, r + n_end)
+        w_e = np.column_stack([kernel.solve_stored(base, u_t[:, i]) for i in range(r, r + n_end)])
+        c_e = c[e, e]
+        e_end = np.linalg.solve(np.eye(n_end) + c_e @ (u_t[:, e].T @ w_e), c_e)
+        e_end = 0.5 * (e_end + e_end.T)
+        base = base._replace(end_e=e_end, end_ck=np.ascontiguousarray(c_k[e, e]),
+                             end_cc=np.ascontiguousarray(c_c[e, e]))
+        # only the columns at ballast masses 1 and M - 1 reach the rail
+        psi_cols += [w_e[:nk, 1], w_e[:nk, 2]]
+        psi_blocks.append(e_end[1:3, 1:3])
+    if r:
+        g = slice(0, r)
+        w = np.column_stack([kernel.solve_stored(base, u_t[:, i]) for i in range(r)])
+        e_small = np.linalg.solve(np.eye(r) + c[g, g] @ (u_t[:, g].T @ w), c[g, g])
+        e_small = 0.5 * (e_small + e_small.T)
+        u_rows, u_lo, u_hi = _rows(u_t[:, g])
+        w_rows, w_lo, w_hi = _rows(w)
+        base = base._replace(u_rows=u_rows, u_lo=u_lo, u_hi=u_hi,
+                             ck=np.ascontiguousarray(c_k[g, g]),
+                             cc=np.ascontiguousarray(c_c[g, g]), w_rows=w_rows, w_lo=w_lo,
+                             w_hi=w_hi, e_small=e_small)
+        psi_cols += [w[:nk, i] for i in range(r)]
+        psi_blocks.append(e_small)
+    if not psi_cols:
+        return base
+    p = len(psi_cols)
+    psi_v, psi_s = np.empty((p, m + 1)), np.empty((p, m + 1))
+    for i, col in enumerate(psi_cols):
+        psi_v[i], psi_s[i] = _sine_table(_by_index(modes, col * modes.shape_amplitude),
                                          modes.length, m)
-    u_rows, u_lo, u_hi = _rows(u_t)
-    w_rows, w_lo, w_hi = _rows(w)
-    return base._replace(u_rows=u_rows, u_lo=u_lo, u_hi=u_hi, ck=c_k, cc=c_c, w_rows=w_rows,
-                         w_lo=w_lo, w_hi=w_hi, e_small=0.5 * (e_small + e_small.T),
-                         psi_value=psi_v, psi_slope=psi_s)
+    flex_e = np.zeros((p, p))
+    at = 0
+    for blk in psi_blocks:
+        flex_e[at:at + len(blk), at:at + len(blk)] = blk
+        at += len(blk)
+    return base._replace(flex_e=flex_e, psi_value=psi_v, psi_slope=psi_s)
+
+
+def _support_tables(modes: RailModes, group, weight, sqrt_tau, k_value, k_slope, m):
+    """The support part of the wheel flexibility as tables of one variable.
+
+    The supports take ``sum_j tau_j V_j(x_a) V_j(x_b)`` off the rail's flexibility between
+    wheels at ``x_a`` and ``x_b``, with ``V_j(x) = sum_n w_n sin(k_n theta)`` over the modes
+    folding onto ``j`` (``theta = pi x / l``, ``w_n = d_n c_n A_n``). A mode ``k = j`` or
+    ``k = 2 M - j`` has ``sin(k theta) = +-sin(j theta + q phi)`` with ``q = 0`` or ``-1`` and
+    ``phi = 2 M theta = 2 pi x / l_s``, so ``V_j(x) = sum_q B_jq sin(j theta + q phi)``
+    (``B_jq = sqrt(M/2) sum_n d_n A_n^2 > 0``) and by the product-to-sum identities
+
+    ``sum_j tau_j V_j(a) V_j(b) = 1/2 sum_qq' Re[e^(i(q phi_a - q' phi_b)) T_qq'(theta_a -
+    theta_b) - e^(i(q phi_a + q' phi_b)) T_qq'(theta_a + theta_b)]``,
+
+    ``T_qq'(u) = sum_j tau_j B_jq B_jq' e^(i j u)``: three complex functions of one variable,
+    tabulated (cubic Hermite) on the grid of the rail's kernel ``c``. Modes beyond ``2 M`` (more
+    than ``2 l / l_s`` modes) are added as the few ``V_j V_j`` products they change.
+
+    Returns
+    -------
+    tuple
+        ``flex_table, phase_scale, extra_tau, extra_slot, extra_k, extra_part, extra_weight``
+        (see :data:`TrackOperator`).
+    """
+    k = modes.wavenumber_index
+    mb = len(sqrt_tau)
+    length = modes.length
+    signed = weight * modes.shape_amplitude  # w_n
+    main = (group > 0) & (k < 2 * mb)
+    b_q = np.zeros((2, mb))
+    # sin(k theta) = s sin(j theta + q phi): s = +1, q = 0 for k < M; s = -1, q = -1 above
+    np.add.at(b_q[0], group[main & (k < mb)], signed[main & (k < mb)])
+    np.add.at(b_q[1], group[main & (k > mb)], -signed[main & (k > mb)])
+    tau = sqrt_tau**2
+    cols = [k_value]
+    slopes = [k_slope]
+    for qa, qb in ((0, 0), (0, 1), (1, 1)):
+        t = tau * b_q[qa] * b_q[qb]
+        re_v, re_s = _cosine_table(t, length, m)
+        im_v, im_s = _sine_table(t, length, m)
+        cols += [re_v, im_v]
+        slopes += [re_s, im_s]
+    table = np.ascontiguousarray(np.column_stack(cols + slopes))
+    extra_groups = np.unique(group[(group > 0) & (k > 2 * mb)])
+    if len(extra_groups) == 0:
+        return (table, 2.0 * math.pi * mb / length, *_no_extra())
+    slot_of = {int(j): i for i, j in enumerate(extra_groups)}
+    members = np.flatnonzero(np.isin(group, extra_groups))
+    return (table, 2.0 * math.pi * mb / length, tau[extra_groups],
+            np.array([slot_of[int(group[n])] for n in members], dtype=np.int64),
+            k[members].astype(np.int64), (k[members] > 2 * mb).astype(np.int64),
+            signed[members].astype(float))
 
 
 def _fold_runs(group: np.ndarray, weight: np.ndarray):

@@ -6,12 +6,16 @@ vehicle, front vehicle first), the rail's modal coordinates, the sleepers, the b
 
 from __future__ import annotations
 
+import hashlib
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from railviz import assembly, rail
+from railviz.irregularity.base import sum_of_sines_along
 from railviz.rail import RailModes
 from railviz.solver.operators import SupportArrays, TrackOperator, build_track_operator, solve
 from railviz.static_states import (_INFLUENCE_HALF_WIDTH_BAYS, _INFLUENCE_POINTS_PER_BAY,
@@ -21,6 +25,42 @@ from railviz.vehicle import STANDARD_GRAVITY, Train
 
 __all__ = ["Problem", "assemble", "track_rail_modes", "support_arrays", "track_reference",
            "characteristic_length", "end_distance"]
+
+
+#: Track operators kept between runs (a study runs many cases on the same track): the most
+#: recently used, keyed by a digest of everything they are built from.
+OPERATOR_CACHE_SIZE = 8
+_OPERATORS: OrderedDict = OrderedDict()
+_OPERATORS_LOCK = threading.Lock()
+
+
+def _operator_key(sup: SupportArrays, modes: RailModes, coeffs, gravity_load, fold) -> bytes:
+    h = hashlib.blake2b(digest_size=20)
+    for a in (*sup[:-1], modes.wavenumber_index, modes.shape_amplitude, modes.modal_stiffness,
+              gravity_load):
+        a = np.ascontiguousarray(a)
+        h.update(str(a.dtype).encode() + str(a.shape).encode())
+        h.update(a.tobytes())
+    h.update(repr((bool(sup.two_layer), float(modes.length), tuple(coeffs), fold)).encode())
+    return h.digest()
+
+
+def cached_track_operator(sup: SupportArrays, modes: RailModes, coeffs, gravity_load,
+                          fold_chain_ends: bool = True) -> TrackOperator:
+    """:func:`~railviz.solver.operators.build_track_operator`, kept for the next run on the
+    same track (:data:`OPERATOR_CACHE_SIZE` operators; thread safe)."""
+    key = _operator_key(sup, modes, coeffs, gravity_load, fold_chain_ends)
+    with _OPERATORS_LOCK:
+        op = _OPERATORS.get(key)
+        if op is not None:
+            _OPERATORS.move_to_end(key)
+            return op
+    op = build_track_operator(sup, modes, coeffs, gravity_load, fold_chain_ends=fold_chain_ends)
+    with _OPERATORS_LOCK:
+        _OPERATORS[key] = op
+        while len(_OPERATORS) > OPERATOR_CACHE_SIZE:
+            _OPERATORS.popitem(last=False)
+    return op
 
 
 def track_rail_modes(track: Track, n_modes: int | None = None) -> RailModes:
@@ -105,8 +145,12 @@ class Problem:
         """The factorised ``a_m M + a_c C + a_k K`` of the track (cached per coefficients)."""
         key = tuple(float(c) for c in coeffs)
         if key not in self._cache:
-            self._cache[key] = build_track_operator(self.supports, self.modes, key,
-                                                    self.track_gravity())
+            # Static solves (a_m = 0) keep the chain ends among the low-rank columns: the start
+            # state's velocity is a difference quotient of two static solves, which magnifies
+            # their rounding, and this keeps it that of the validated start.
+            self._cache[key] = cached_track_operator(self.supports, self.modes, key,
+                                                     self.track_gravity(),
+                                                     fold_chain_ends=key[0] > 0.0)
         return self._cache[key]
 
     def shapes(self, x) -> np.ndarray:
@@ -308,4 +352,17 @@ def track_reference(problem: Problem, position: float, sleeper: int):
         rail_displacement=float(problem.shapes([position])[0] @ u_sw[:nk]),
         sleeper_displacement=float(u_sw[nk + sleeper]),
         rail_sleeper_force=float(functional @ u_sw),
-        influence_position=grid, influence_value=problem.shapes(grid) @ w[:nk])
+        influence_position=grid,
+        influence_value=_modal_sum_on_grid(problem.modes, w[:nk], lo, grid[1] - grid[0],
+                                           n_grid))
+
+
+def _modal_sum_on_grid(modes: RailModes, q: np.ndarray, start: float, spacing: float,
+                       count: int) -> np.ndarray:
+    """``sum_n q_n Y_n(x)`` at ``x = start + i spacing``, ``i < count``: a sine series in the
+    wavenumber, at equally spaced points, so a chirp-z transform (``O((count + K) log)``)."""
+    by_k = np.zeros(int(modes.wavenumber_index.max()) + 1)
+    np.add.at(by_k, modes.wavenumber_index, q * modes.shape_amplitude)
+    step = math.pi / modes.length
+    return sum_of_sines_along([start], spacing, count, step, step,
+                              by_k[1:].astype(complex))[:, 0]
