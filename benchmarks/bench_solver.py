@@ -87,9 +87,7 @@ def phases(vehicle, track, irr):
     """The set-up phases separately (CPU time)."""
     train = railviz.Train(vehicles=(vehicle,))
     x0, n, _ = run_layout(train, track, 25.0, 1e-4)
-    tt = 1e-4 * np.arange(n + 1)
-    pos = x0[None, :] + 25.0 * tt[:, None]
-    _, _, c_irr = timed(lambda: [irr.deviation(pos[:, j], 25.0 * tt, j) for j in range(4)])
+    _, _, c_irr = timed(lambda: irr.deviation_along(x0, 25.0 * 1e-4, n + 1))
     problem, _, c_asm = timed(lambda: solver.assemble(train, track))
     integ = solver.Integrator(1e-4)
     _, _, c_op = timed(lambda: problem.operator(integ.coefficients()))

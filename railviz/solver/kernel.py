@@ -369,17 +369,59 @@ def _table_row(xi, step, table, out):
 def flexibility_work_size(op, n_wheels: int) -> int:
     """Length of the scratch array :func:`_track_flexibility` needs."""
     return (2 * n_wheels + 14 + 2 * op.psi_value.shape[0] * n_wheels
-            + 2 * op.extra_tau.shape[0] * n_wheels)
+            + 2 * op.extra_tau.shape[0] * n_wheels + 3 * n_wheels * n_wheels)
 
 
 @numba.njit(**_NB)
-def _track_flexibility(op, rail, xw, sk, flex, work):
+def _flex_pairs(op, x0, pairs):
+    """What the wheel flexibility owes to the distance between two wheels, constant while the
+    train runs at constant speed: the terms of :func:`_track_flexibility` in
+    ``x_a - x_b``, for ``b <= a``, as ``pairs[0] + (cos phi_a + cos phi_b) pairs[1]
+    + (sin phi_a - sin phi_b) pairs[2]``."""
+    if not op.grid:
+        return
+    vd = np.empty(7)
+    for a in range(x0.shape[0]):
+        for b in range(a + 1):
+            dist = x0[a] - x0[b]
+            xd, sd = _fold(dist, op.length)
+            _table_row(xd, op.table_step, op.flex_table, vd)
+            ph = op.phase_scale * dist
+            pairs[0, a, b] = vd[0] - 0.5 * (vd[1] + math.cos(ph) * vd[5]
+                                            + math.sin(ph) * sd * vd[6])
+            pairs[1, a, b] = -0.5 * vd[3]
+            pairs[2, a, b] = -0.5 * sd * vd[4]
+
+
+@numba.njit(**_NB)
+def _flexibility_by_pairs(op, xw, cph, sph, vs, pairs, flex):
+    """The tabulated part of :func:`_track_flexibility` with the terms in the wheels'
+    distances from :func:`_flex_pairs`."""
+    nw = xw.shape[0]
+    for a in range(nw):
+        for b in range(a + 1):
+            ca, sa, cb, sb = cph[a], sph[a], cph[b], sph[b]
+            xs, ss = _fold(xw[a] + xw[b], op.length)
+            _table_row(xs, op.table_step, op.flex_table, vs)
+            c_sum = ca * cb - sa * sb  # cos(phi_a + phi_b)
+            s_sum = sa * cb + ca * sb
+            part_s = (vs[1] + (ca + cb) * vs[3] + (sa + sb) * ss * vs[4]
+                      + c_sum * vs[5] + s_sum * ss * vs[6])
+            v = (pairs[0, a, b] + (ca + cb) * pairs[1, a, b] + (sa - sb) * pairs[2, a, b]
+                 + 0.5 * part_s - vs[0])
+            flex[a, b] = v
+            flex[b, a] = v
+
+
+@numba.njit(**_NB)
+def _track_flexibility(op, rail, xw, sk, flex, work, per_run):
     """``Y_w^T S^-1_qq Y_w``: rail displacement at each wheel per unit force at each wheel.
 
     Grid solve: the rail's modal part and the supports' part from tables of one variable
     (:func:`railviz.solver.operators._support_tables`), the low-rank corrections from
     tabulated responses. ``sk[k, w]`` is ``sin(k pi x_w / l)``; ``work`` is scratch of
-    :func:`flexibility_work_size`.
+    :func:`flexibility_work_size`, ending with the terms of :func:`_flex_pairs` if
+    ``per_run`` (else they are evaluated here).
     """
     nw = xw.shape[0]
     nk = rail.amp.shape[0]
@@ -409,24 +451,28 @@ def _track_flexibility(op, rail, xw, sk, flex, work):
         ph = op.phase_scale * xw[a]
         cph[a] = math.cos(ph)
         sph[a] = math.sin(ph)
-    for a in range(nw):
-        for b in range(a + 1):
-            xd, sd = _fold(xw[a] - xw[b], length)
-            xs, ss = _fold(xw[a] + xw[b], length)
-            _table_row(xd, step, op.flex_table, vd)
-            _table_row(xs, step, op.flex_table, vs)
-            ca, sa, cb, sb = cph[a], sph[a], cph[b], sph[b]
-            c_dif = ca * cb + sa * sb  # cos(phi_a - phi_b)
-            s_dif = sa * cb - ca * sb
-            c_sum = ca * cb - sa * sb
-            s_sum = sa * cb + ca * sb
-            part_d = (vd[1] + (ca + cb) * vd[3] + (sa - sb) * sd * vd[4]
-                      + c_dif * vd[5] + s_dif * sd * vd[6])
-            part_s = (vs[1] + (ca + cb) * vs[3] + (sa + sb) * ss * vs[4]
-                      + c_sum * vs[5] + s_sum * ss * vs[6])
-            v = (vd[0] - vs[0]) - 0.5 * (part_d - part_s)
-            flex[a, b] = v
-            flex[b, a] = v
+    if per_run:
+        _flexibility_by_pairs(op, xw, cph, sph, vs,
+                              work[work.shape[0] - 3 * nw * nw:].reshape((3, nw, nw)), flex)
+    else:
+        for a in range(nw):
+            for b in range(a + 1):
+                xd, sd = _fold(xw[a] - xw[b], length)
+                xs, ss = _fold(xw[a] + xw[b], length)
+                _table_row(xd, step, op.flex_table, vd)
+                _table_row(xs, step, op.flex_table, vs)
+                ca, sa, cb, sb = cph[a], sph[a], cph[b], sph[b]
+                c_dif = ca * cb + sa * sb  # cos(phi_a - phi_b)
+                s_dif = sa * cb - ca * sb
+                c_sum = ca * cb - sa * sb
+                s_sum = sa * cb + ca * sb
+                part_d = (vd[1] + (ca + cb) * vd[3] + (sa - sb) * sd * vd[4]
+                          + c_dif * vd[5] + s_dif * sd * vd[6])
+                part_s = (vs[1] + (ca + cb) * vs[3] + (sa + sb) * ss * vs[4]
+                          + c_sum * vs[5] + s_sum * ss * vs[6])
+                v = (vd[0] - vs[0]) - 0.5 * (part_d - part_s)
+                flex[a, b] = v
+                flex[b, a] = v
     if nx > 0:
         main[:, :] = 0.0
         extra[:, :] = 0.0
@@ -582,6 +628,19 @@ def _wheel_sines(rail, xw, sk, c2):
         c2[j] = 2.0 * math.cos(theta)
         sk[0, j] = 0.0
         sk[1, j] = math.sin(theta)
+    if nw == 4:  # one vehicle: the four chains in registers
+        a0 = a1 = a2 = a3 = 0.0
+        b0, b1, b2, b3 = sk[1, 0], sk[1, 1], sk[1, 2], sk[1, 3]
+        d0, d1, d2, d3 = c2[0], c2[1], c2[2], c2[3]
+        for k in range(2, rail.kmax + 1):
+            t0 = d0 * b0 - a0
+            t1 = d1 * b1 - a1
+            t2 = d2 * b2 - a2
+            t3 = d3 * b3 - a3
+            sk[k, 0], sk[k, 1], sk[k, 2], sk[k, 3] = t0, t1, t2, t3
+            a0, a1, a2, a3 = b0, b1, b2, b3
+            b0, b1, b2, b3 = t0, t1, t2, t3
+        return
     for k in range(2, rail.kmax + 1):
         for j in range(nw):
             sk[k, j] = c2[j] * sk[k - 1, j] - sk[k - 2, j]
@@ -709,8 +768,14 @@ def advance(step0, n_steps, scheme, rail, op, veh, contact, probes, st, records,
     resid, deriv, jac = np.empty(nw), np.empty(nw), np.empty((nw, nw))
     rv, c2 = np.empty(10), np.empty(nw)
     rec_work = np.empty((3, probes.kp.shape[0]))
-    flex_work = np.empty(2 * nw + 14 + 2 * op.psi_value.shape[0] * nw
-                         + 2 * op.extra_tau.shape[0] * nw)
+    flex_work = np.zeros(2 * nw + 14 + 2 * op.psi_value.shape[0] * nw
+                         + 2 * op.extra_tau.shape[0] * nw + 3 * nw * nw)
+    # a train: the terms in the wheels' constant distances once per call (one vehicle: as
+    # cheap to evaluate each step)
+    per_run = nw > 4
+    if per_run:
+        _flex_pairs(op, contact.x0, flex_work[flex_work.shape[0] - 3 * nw * nw:].reshape(
+            (3, nw, nw)))
     for step in range(n_steps):
         row = step0 + step + 1
         for iv in range(nveh):
@@ -727,7 +792,7 @@ def advance(step0, n_steps, scheme, rail, op, veh, contact, probes, st, records,
         _solve(op, rq, rs, rb, uq, scratch_s, scratch_b, False, rho, force, tmp, z)
         for n in range(nk):
             uq[n] = qt[n] + bdt2 * uq[n]
-        _track_flexibility(op, rail, xw, sk, flex, flex_work)
+        _track_flexibility(op, rail, xw, sk, flex, flex_work, per_run)
         _vehicle_free(veh, ut_v, vt_v, av0, rv)
         _rail_at_wheels(rail, uq, sk, by_k, zr)
         _contact_setup(veh, ut_v, bdt2, av0, zr, zfree, flex)
