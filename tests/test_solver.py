@@ -104,11 +104,12 @@ def test_track_flexibility_at_the_wheels_matches_dense(alcamo, uniform):
     rail = kernel.Rail(modes.modal_stiffness, np.zeros(nk), modes.shape_amplitude,
                        modes.wavenumber_index.astype(np.int64), kmax, float(track.length))
     work = np.zeros(kernel.flexibility_work_size(op, len(xw)))
-    kernel._track_flexibility(op, rail, xw, sk, flex, work, False)
+    pairs = np.zeros((3, len(xw), len(xw)))
+    kernel._track_flexibility(op, rail, xw, sk, flex, work, False, pairs)
     np.testing.assert_allclose(flex, ref, rtol=0, atol=1e-7 * np.abs(ref).max())
     # the terms in the wheels' distances computed once, as for a train
-    kernel._flex_pairs(op, xw, work[-3 * len(xw) ** 2:].reshape((3, len(xw), len(xw))))
-    kernel._track_flexibility(op, rail, xw, sk, flex, work, True)
+    kernel._flex_pairs(op, xw, pairs)
+    kernel._track_flexibility(op, rail, xw, sk, flex, work, True, pairs)
     np.testing.assert_allclose(flex, ref, rtol=0, atol=1e-7 * np.abs(ref).max())
 
 

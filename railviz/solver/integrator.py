@@ -216,8 +216,15 @@ class Integrator:
         rail = kernel.Rail(modes.modal_stiffness, pr.rail_load, modes.shape_amplitude,
                            modes.wavenumber_index.astype(np.int64),
                            int(modes.wavenumber_index.max()), float(modes.length))
-        contact = kernel.Contact(pr.hertz, np.asarray(run.x0, float), float(run.speed),
-                                 np.ascontiguousarray(run.z0), float(pr.loads.max()))
+        x0 = np.asarray(run.x0, float)
+        nw = len(x0)
+        # a train: the flexibility's terms in the wheels' constant distances once (one vehicle:
+        # as cheap to evaluate every step)
+        pairs = np.zeros((3, nw, nw)) if nw > 4 else np.zeros((3, 0, 0))
+        if nw > 4:
+            kernel._flex_pairs(pr.operator(self.coefficients()), x0, pairs)
+        contact = kernel.Contact(pr.hertz, x0, float(run.speed), np.ascontiguousarray(run.z0),
+                                 float(pr.loads.max()), pairs)
         scheme = kernel.Scheme(self.dt, s.beta, s.gamma, s.contact_tolerance,
                                s.max_contact_iterations)
         return scheme, rail, veh, contact

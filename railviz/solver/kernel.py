@@ -23,8 +23,10 @@ Scheme = namedtuple("Scheme", ["dt", "beta", "gamma", "tol", "max_iter"])
 Rail = namedtuple("Rail", ["om2", "gq", "amp", "kidx", "kmax", "length"])
 #: Vehicles: stiffness, damping, gravity load and inverse effective matrix, each (V, 10[, 10]).
 Vehicles = namedtuple("Vehicles", ["kv", "cv", "gv", "sv_inv"])
-#: Contact: Hertz constants, wheel start positions, speed, Z0 under the wheels, force scale.
-Contact = namedtuple("Contact", ["hertz", "x0", "speed", "z0", "p_ref"])
+#: Contact: Hertz constants, wheel start positions, speed, Z0 under the wheels, force scale, and
+#: for a train the flexibility's terms in the wheels' distances (:func:`_flex_pairs`; shape
+#: (3, 0, 0): evaluated every step).
+Contact = namedtuple("Contact", ["hertz", "x0", "speed", "z0", "p_ref", "pairs"])
 #: Observation points: mode shapes there (P, K) and the index of the nearest sleeper (P,).
 #: Observation points: mode shapes there (P, K); per nearest sleeper, the row that reads its
 #: physical value from a stored vector (P, N), the mode shapes at it (P, K), its pad (P,).
@@ -369,7 +371,7 @@ def _table_row(xi, step, table, out):
 def flexibility_work_size(op, n_wheels: int) -> int:
     """Length of the scratch array :func:`_track_flexibility` needs."""
     return (2 * n_wheels + 14 + 2 * op.psi_value.shape[0] * n_wheels
-            + 2 * op.extra_tau.shape[0] * n_wheels + 3 * n_wheels * n_wheels)
+            + 2 * op.extra_tau.shape[0] * n_wheels)
 
 
 @numba.njit(**_NB)
@@ -414,14 +416,14 @@ def _flexibility_by_pairs(op, xw, cph, sph, vs, pairs, flex):
 
 
 @numba.njit(**_NB)
-def _track_flexibility(op, rail, xw, sk, flex, work, per_run):
+def _track_flexibility(op, rail, xw, sk, flex, work, per_run, pairs):
     """``Y_w^T S^-1_qq Y_w``: rail displacement at each wheel per unit force at each wheel.
 
     Grid solve: the rail's modal part and the supports' part from tables of one variable
     (:func:`railviz.solver.operators._support_tables`), the low-rank corrections from
     tabulated responses. ``sk[k, w]`` is ``sin(k pi x_w / l)``; ``work`` is scratch of
-    :func:`flexibility_work_size`, ending with the terms of :func:`_flex_pairs` if
-    ``per_run`` (else they are evaluated here).
+    :func:`flexibility_work_size`; the terms of :func:`_flex_pairs` are in
+    ``per_run``: ``pairs`` (else they are evaluated here).
     """
     nw = xw.shape[0]
     nk = rail.amp.shape[0]
@@ -452,8 +454,7 @@ def _track_flexibility(op, rail, xw, sk, flex, work, per_run):
         cph[a] = math.cos(ph)
         sph[a] = math.sin(ph)
     if per_run:
-        _flexibility_by_pairs(op, xw, cph, sph, vs,
-                              work[work.shape[0] - 3 * nw * nw:].reshape((3, nw, nw)), flex)
+        _flexibility_by_pairs(op, xw, cph, sph, vs, pairs, flex)
     else:
         for a in range(nw):
             for b in range(a + 1):
@@ -769,13 +770,10 @@ def advance(step0, n_steps, scheme, rail, op, veh, contact, probes, st, records,
     rv, c2 = np.empty(10), np.empty(nw)
     rec_work = np.empty((3, probes.kp.shape[0]))
     flex_work = np.zeros(2 * nw + 14 + 2 * op.psi_value.shape[0] * nw
-                         + 2 * op.extra_tau.shape[0] * nw + 3 * nw * nw)
+                         + 2 * op.extra_tau.shape[0] * nw)
     # a train: the terms in the wheels' constant distances once per call (one vehicle: as
     # cheap to evaluate each step)
-    per_run = nw > 4
-    if per_run:
-        _flex_pairs(op, contact.x0, flex_work[flex_work.shape[0] - 3 * nw * nw:].reshape(
-            (3, nw, nw)))
+    per_run = contact.pairs.shape[1] == nw
     for step in range(n_steps):
         row = step0 + step + 1
         for iv in range(nveh):
@@ -792,7 +790,7 @@ def advance(step0, n_steps, scheme, rail, op, veh, contact, probes, st, records,
         _solve(op, rq, rs, rb, uq, scratch_s, scratch_b, False, rho, force, tmp, z)
         for n in range(nk):
             uq[n] = qt[n] + bdt2 * uq[n]
-        _track_flexibility(op, rail, xw, sk, flex, flex_work, per_run)
+        _track_flexibility(op, rail, xw, sk, flex, flex_work, per_run, contact.pairs)
         _vehicle_free(veh, ut_v, vt_v, av0, rv)
         _rail_at_wheels(rail, uq, sk, by_k, zr)
         _contact_setup(veh, ut_v, bdt2, av0, zr, zfree, flex)
