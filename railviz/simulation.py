@@ -20,6 +20,7 @@ Choices the paper leaves open, made here (see also docs/conventions.md):
 
 from __future__ import annotations
 
+import functools
 import math
 import time as _time
 import warnings
@@ -29,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from railviz import newmark, solver
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from railviz._validation import (
     MAX_MODES,
@@ -298,6 +299,20 @@ def _irregularity_under_wheels(irregularity, positions, travelled):
     return z0
 
 
+def _irregularity_along_paths(irregularity, x0, spacing, count):
+    """``Z0`` under wheels starting at ``x0`` [m] and rolling ``spacing`` [m] per step, shape
+    (count, n_wheels): the irregularity's own ``deviation_along`` where it has one (sums of
+    sines are evaluated much faster so), else :func:`_irregularity_under_wheels`."""
+    along = getattr(irregularity, "deviation_along", None)
+    if along is None:
+        rolled = spacing * np.arange(count)
+        return _irregularity_under_wheels(irregularity, x0[None, :] + rolled[:, None], rolled)
+    z0 = np.asarray(along(x0, spacing, count), dtype=float)
+    if not np.all(np.isfinite(z0)):
+        raise ValueError("irregularity gave non-finite values under the wheels")
+    return z0
+
+
 def _resolve_wheel_defects(irregularity, train):
     """Fill in wheel radii of wheel flats from the train and check the flats' wheels.
 
@@ -544,16 +559,29 @@ def _divergence_cause(problem, integrator, res_stats) -> str:
     return (f"a contact force beyond 1000 times the static wheel load or an overflow; check the "
             f"irregularity's amplitude or try a smaller time step (e.g. dt = {dt / 2:g} s)")
 
+
+@functools.lru_cache(maxsize=1)
+def _blas_libraries():
+    """The loaded BLAS libraries, found once (looking them up costs ~10 ms)."""
+    return ThreadpoolController()
+
+
+@functools.lru_cache(maxsize=16)
+def _butterworth(cutoff: float, dt: float) -> np.ndarray:
+    from scipy.signal import butter  # scipy.signal only when a run filters
+
+    return butter(4, cutoff, btype="low", fs=1.0 / dt, output="sos")
+
+
 def _lowpass(signal: np.ndarray, cutoff, dt: float) -> np.ndarray:
     """Zero-phase 4th-order Butterworth low-pass along time (``None``: a copy, unfiltered)."""
     n = signal.shape[0]
     if cutoff is None or n < 4:
         return signal.copy()
-    from scipy.signal import butter, sosfiltfilt  # scipy.signal only when a run filters
+    from scipy.signal import sosfiltfilt  # scipy.signal only when a run filters
 
-    sos = butter(4, cutoff, btype="low", fs=1.0 / dt, output="sos")
+    sos = _butterworth(float(cutoff), float(dt))
     return sosfiltfilt(sos, signal, axis=0, padlen=min(3 * (2 * len(sos) + 1), n - 1))
-
 
 
 #: Lowest low-pass cut-off [Hz]: a lower one removes the dynamic response itself, and far
@@ -822,7 +850,7 @@ def simulate(
         If the integration produces non-finite values; the message names a likely cause.
     """
     # Multi-threaded BLAS is far slower than one thread for these small products.
-    with threadpool_limits(limits=1, user_api="blas"):
+    with _blas_libraries().limit(limits=1, user_api="blas"):
         run, points, integrator, options = _prepare(
             vehicle, track, speed, irregularity, dt=dt, n_modes=n_modes, initial=initial,
             filter_cutoff=filter_cutoff, gravity=gravity, callback=callback,
@@ -857,9 +885,7 @@ def _prepare(vehicle, track, speed, irregularity, *, dt, n_modes, initial, filte
                      end_distance=end_distance)
     train, track, speed, dt = plan.train, plan.track, plan.speed, plan.dt
     x0, n_steps, irregularity = plan.x0, plan.n_steps, plan.irregularity
-    time = dt * np.arange(n_steps + 1)
-    positions = x0[None, :] + speed * time[:, None]
-    z0 = _irregularity_under_wheels(irregularity, positions, speed * time)
+    z0 = _irregularity_along_paths(irregularity, x0, speed * dt, n_steps + 1)
     problem = solver.assemble(train, track, None, plan.gravity)
     integrator = solver.Integrator(dt, plan.settings)
     _check_conditioning(problem, integrator)

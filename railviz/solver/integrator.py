@@ -78,6 +78,12 @@ class ObservationPoints:
                              problem.supports.kp[idx].copy(), problem.supports.cp[idx].copy())
 
 
+def _symmetric(a: np.ndarray) -> np.ndarray:
+    """``(a + a^T) / 2``: an inverse of a symmetric matrix made exactly symmetric (the contact
+    flexibility it enters is read by rows as columns)."""
+    return 0.5 * (a + a.T)
+
+
 def _sleeper_rows(op, ns: int, idx) -> np.ndarray:
     """Rows that read physical sleeper values from stored (transformed) sleeper vectors."""
     rows = np.eye(ns)[idx]
@@ -204,14 +210,21 @@ class Integrator:
             np.ascontiguousarray(np.stack([m.damping for m in vm])),
             np.ascontiguousarray(np.stack([m.gravity_load for m in vm])),
             np.ascontiguousarray(np.stack(
-                [np.linalg.inv(np.diag(m.mass) + g1 * m.damping + b2 * m.stiffness)
+                [_symmetric(np.linalg.inv(np.diag(m.mass) + g1 * m.damping + b2 * m.stiffness))
                  for m in vm])))
         modes = pr.modes
         rail = kernel.Rail(modes.modal_stiffness, pr.rail_load, modes.shape_amplitude,
                            modes.wavenumber_index.astype(np.int64),
                            int(modes.wavenumber_index.max()), float(modes.length))
-        contact = kernel.Contact(pr.hertz, np.asarray(run.x0, float), float(run.speed),
-                                 np.ascontiguousarray(run.z0), float(pr.loads.max()))
+        x0 = np.asarray(run.x0, float)
+        nw = len(x0)
+        # a train: the flexibility's terms in the wheels' constant distances once (one vehicle:
+        # as cheap to evaluate every step)
+        pairs = np.zeros((3, nw, nw)) if nw > 4 else np.zeros((3, 0, 0))
+        if nw > 4:
+            kernel._flex_pairs(pr.operator(self.coefficients()), x0, pairs)
+        contact = kernel.Contact(pr.hertz, x0, float(run.speed), np.ascontiguousarray(run.z0),
+                                 float(pr.loads.max()), pairs)
         scheme = kernel.Scheme(self.dt, s.beta, s.gamma, s.contact_tolerance,
                                s.max_contact_iterations)
         return scheme, rail, veh, contact
