@@ -40,31 +40,16 @@ import statistics
 import subprocess
 import sys
 import time
-import urllib.request
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-CHROMIUM_FLAGS = [
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-]
+# Chromium's flags and the page probes are the browser tests' own, kept in one place.
+sys.path.insert(0, str(ROOT / "tests"))
+from browser_probes import CHROMIUM_FLAGS, JS_TIME_MAXIMA, answers_liveness  # noqa: E402
+
 TARGETS_S = {"first page": 3.0, "another page": 3.0, "slider change": 0.5, "train change": 1.5,
              "receptance tab": 1.0, "receptance update": 1.0}
 
-JS_TIME_MAXIMA = """() => {
-  const out = [];
-  for (const doc of window.Bokeh.documents) {
-    for (const m of doc.all_models) {
-      const d = m.data;
-      if (d && d.time && d.time.length) {
-        let mx = -Infinity;
-        for (const v of d.time) if (v > mx) mx = v;
-        out.push(mx);
-      }
-    }
-  }
-  return out;
-}"""
 
 
 def free_port() -> int:
@@ -86,12 +71,8 @@ def serve(port: int, timeout: float = 900.0):
         while True:
             if proc.poll() is not None:
                 raise RuntimeError(f"railviz app exited: {proc.stderr.read().decode(errors='replace')}")
-            try:
-                with urllib.request.urlopen(f"http://127.0.0.1:{port}/liveness", timeout=1) as r:
-                    if r.status == 200:
-                        break
-            except OSError:
-                pass
+            if answers_liveness(port):
+                break
             if time.monotonic() > deadline:
                 raise RuntimeError("railviz app did not answer /liveness in time")
             time.sleep(0.2)
@@ -125,23 +106,23 @@ def _step(page, css_class: str, key: str, expect: str, data_changes: bool) -> fl
     return time.perf_counter() - start
 
 
+def _open_page(browser, url: str):
+    """A new page on ``url`` and the seconds until its key numbers and plots show."""
+    page = browser.new_page(viewport={"width": 1500, "height": 1100})
+    start = time.perf_counter()
+    page.goto(url, timeout=120_000)
+    page.locator(".rv-summary .rv-value").first.wait_for(timeout=120_000)
+    page.wait_for_function(f"() => ({JS_TIME_MAXIMA})().length >= 5", timeout=120_000)
+    return page, time.perf_counter() - start
+
+
 def measure(url: str, rounds: int, chromium: str, screenshot: str | None = None) -> dict:
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
         browser = p.chromium.launch(executable_path=chromium, args=CHROMIUM_FLAGS)
-        page = browser.new_page(viewport={"width": 1500, "height": 1100})
-        t0 = time.perf_counter()
-        page.goto(url, timeout=120_000)
-        page.locator(".rv-summary .rv-value").first.wait_for(timeout=120_000)
-        page.wait_for_function(f"() => ({JS_TIME_MAXIMA})().length >= 5", timeout=120_000)
-        first = time.perf_counter() - t0
-        second_page = browser.new_page(viewport={"width": 1500, "height": 1100})
-        t1 = time.perf_counter()
-        second_page.goto(url, timeout=120_000)
-        second_page.locator(".rv-summary .rv-value").first.wait_for(timeout=120_000)
-        second_page.wait_for_function(f"() => ({JS_TIME_MAXIMA})().length >= 5", timeout=120_000)
-        second = time.perf_counter() - t1
+        page, first = _open_page(browser, url)
+        second_page, second = _open_page(browser, url)
         second_page.close()
         sliders, trains, status = [], [], []
         speed, cars = 90, 1

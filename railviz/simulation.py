@@ -200,10 +200,8 @@ def default_filter_cutoff(irregularity, speed: float, dt: float) -> float:
 
     Parameters
     ----------
-    irregularity : Irregularity, sequence of them, or None
-        The run's irregularity.
-    speed : float
-        Running speed ``V`` [m/s], > 0.
+    irregularity, speed
+        As in :func:`default_time_step`: the run's irregularity and running speed [m/s].
     dt : float
         Time step [s], > 0.
 

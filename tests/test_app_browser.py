@@ -15,20 +15,14 @@ import socket
 import subprocess
 import sys
 import time
-import urllib.request
 from pathlib import Path
 
 import pytest
-
-pytest.importorskip("playwright")
+from browser_probes import CHROMIUM_FLAGS, JS_TIME_MAXIMA, answers_liveness
 
 ROOT = Path(__file__).resolve().parents[1]
 ARTIFACTS = Path(os.environ.get("RAILVIZ_ARTIFACTS", ROOT / "tests" / "artifacts"))
 CHROMIUM = os.environ.get("RAILVIZ_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
-CHROMIUM_FLAGS = [
-    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-    "--disable-background-networking", "--disable-component-update", "--disable-sync",
-]
 TIMEOUT_MS = 90_000  # generous: CI machines are shared
 
 pytestmark = [
@@ -36,21 +30,6 @@ pytestmark = [
     pytest.mark.skipif(not Path(CHROMIUM).exists(), reason=f"Chromium not found at {CHROMIUM}"),
 ]
 
-# Largest value of the `time` column over every data source of the page's Bokeh documents.
-JS_TIME_MAXIMA = """() => {
-  const out = [];
-  for (const doc of window.Bokeh.documents) {
-    for (const m of doc.all_models) {
-      const d = m.data;
-      if (d && d.time && d.time.length) {
-        let mx = -Infinity;
-        for (const v of d.time) if (v > mx) mx = v;
-        out.push(mx);
-      }
-    }
-  }
-  return out;
-}"""
 JS_TITLES = """() => [...window.Bokeh.documents[0].all_models].filter(m => m.type === 'Title')
     .map(m => m.text || '')"""
 
@@ -120,12 +99,8 @@ def server(tmp_path_factory):
         while True:
             if proc.poll() is not None:
                 pytest.fail(f"railviz app exited with {proc.returncode}:\n{log.read_text(errors='replace')}")
-            try:
-                with urllib.request.urlopen(f"http://127.0.0.1:{port}/liveness", timeout=1) as r:
-                    if r.status == 200:
-                        break
-            except OSError:
-                pass
+            if answers_liveness(port):
+                break
             if time.monotonic() > deadline:
                 pytest.fail("railviz app did not answer within 240 s")
             time.sleep(0.3)

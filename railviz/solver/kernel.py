@@ -42,15 +42,23 @@ _NB = dict(cache=True, nogil=True)
 
 
 @numba.njit(inline="always", **_NB)
-def _hermite(u, step, value, slope):
-    m = min(int(u), value.shape[0] - 2)
+def _hermite_basis(u, step, n):
+    """Cell ``m`` of a table of ``n`` rows holding ``u`` (in steps) and the cubic Hermite
+    weights of its values and slopes at both ends (slope weights times ``step``)."""
+    m = min(int(u), n - 2)
     if m < 0:
         m = 0
     t = u - m
     t2 = t * t
     t3 = t2 * t
-    return ((2.0 * t3 - 3.0 * t2 + 1.0) * value[m] + (t3 - 2.0 * t2 + t) * step * slope[m]
-            + (3.0 * t2 - 2.0 * t3) * value[m + 1] + (t3 - t2) * step * slope[m + 1])
+    return (m, 2.0 * t3 - 3.0 * t2 + 1.0, (t3 - 2.0 * t2 + t) * step, 3.0 * t2 - 2.0 * t3,
+            (t3 - t2) * step)
+
+
+@numba.njit(inline="always", **_NB)
+def _hermite(u, step, value, slope):
+    m, h00, h10, h01, h11 = _hermite_basis(u, step, value.shape[0])
+    return h00 * value[m] + h10 * slope[m] + h01 * value[m + 1] + h11 * slope[m + 1]
 
 
 @numba.njit(inline="always", **_NB)
@@ -349,20 +357,18 @@ def _fold(xi, length):
 
 
 @numba.njit(inline="always", **_NB)
+def _subtract_symmetric(matrix, a, b, value):
+    """Subtract ``value`` from ``matrix[a, b]`` and, off the diagonal, from ``matrix[b, a]``."""
+    matrix[a, b] -= value
+    if b != a:
+        matrix[b, a] -= value
+
+
+@numba.njit(inline="always", **_NB)
 def _table_row(xi, step, table, out):
     """Cubic Hermite interpolation of every column of ``table`` (values, then slopes) at xi."""
     nc = out.shape[0]
-    u = xi / step
-    m = min(int(u), table.shape[0] - 2)
-    if m < 0:
-        m = 0
-    t = u - m
-    t2 = t * t
-    t3 = t2 * t
-    h00 = 2.0 * t3 - 3.0 * t2 + 1.0
-    h10 = (t3 - 2.0 * t2 + t) * step
-    h01 = 3.0 * t2 - 2.0 * t3
-    h11 = (t3 - t2) * step
+    m, h00, h10, h01, h11 = _hermite_basis(xi / step, step, table.shape[0])
     for c in range(nc):
         out[c] = (h00 * table[m, c] + h10 * table[m, nc + c] + h01 * table[m + 1, c]
                   + h11 * table[m + 1, nc + c])
@@ -491,9 +497,7 @@ def _track_flexibility(op, rail, xw, sk, flex, work, per_run, pairs):
                 for j in range(nx):
                     acc += op.extra_tau[j] * (extra[j, a] * (main[j, b] + extra[j, b])
                                               + main[j, a] * extra[j, b])
-                flex[a, b] -= acc
-                if b != a:
-                    flex[b, a] -= acc
+                _subtract_symmetric(flex, a, b, acc)
     if r == 0:
         return
     for l in range(r):
@@ -511,9 +515,7 @@ def _track_flexibility(op, rail, xw, sk, flex, work, per_run, pairs):
             acc = 0.0
             for l in range(r):
                 acc += psi[l, a] * epsi[l, b]
-            flex[a, b] -= acc
-            if b != a:
-                flex[b, a] -= acc
+            _subtract_symmetric(flex, a, b, acc)
 
 
 # ----------------------------------------------------------------------------------------
