@@ -245,8 +245,8 @@ def test_sensitivity_networks_calibration_and_sobol(sensitivity_nb):
     # a response of the vehicle mass alone: the vehicle group takes it all
     assert s["group_vehicle_ST"] == pytest.approx(1.0, abs=0.01)
     assert s["group_other_ST_max"] < 0.01
-    # the shipped simulator indices: N >= 1024 and intervals in [0, 1]. An index near 1 has a
-    # bootstrap half-width of about 2 / sqrt(N) (0.12-0.17 at N = 256): below 0.1 needs N >= 1024
+    # the shipped simulator indices: N >= 1024 and intervals in [0, 1]; the two leading inputs
+    # of every output known to better than +-0.1 (a mid-range index scatters by about 2 / sqrt(N))
     assert s["simulator_n_base"] >= 1024
     assert s["simulator_intervals_in_unit"]
     assert s["simulator_top_two_half_width_max"] < 0.1
