@@ -438,7 +438,7 @@ def _track_flexibility(op, rail, xw, sk, flex, work, per_run, pairs):
         for n in range(nk):
             for w in range(nw):
                 ywt[n, w] = rail.amp[n] * sk[rail.kidx[n], w]
-        full = np.dot(ywt.T, np.dot(np.ascontiguousarray(op.dense_inv[:nk, :nk]), ywt))
+        full = np.dot(np.ascontiguousarray(ywt.T), np.dot(np.ascontiguousarray(op.dense_inv[:nk, :nk]), ywt))
         flex[:, :] = 0.5 * (full + full.T)  # exactly symmetric, as the grid solve's
         return
     length = op.length
