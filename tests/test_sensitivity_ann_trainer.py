@@ -142,6 +142,10 @@ def test_fast_sigmoid_is_accurate_to_its_precision(dtype, tolerance):
     assert got.dtype == dtype
     assert np.max(np.abs(got - exact)) < tolerance
     assert np.all((got >= 0) & (got <= 1))
+    # the same function called from Python (numpy), in the same precision
+    plain = _logistic(z.astype(dtype))
+    assert plain.dtype == dtype
+    assert np.max(np.abs(plain - exact)) < tolerance
 
 
 def _paper_sized_problem(hidden, seed=7):

@@ -159,9 +159,15 @@ def _sigmoid32(z):
     return _ONE_32 / (_ONE_32 + e)
 
 
-def _logistic(z):  # pragma: no cover - only its compiled forms below run
-    """Logistic function ``1 / (1 + exp(-z))`` in the precision of ``z`` (compiled code)."""
-    raise NotImplementedError
+def _logistic(z):
+    """Logistic function ``1 / (1 + exp(-z))`` [-] in the precision of ``z``.
+
+    Plain numpy here (the tanh form, which cannot overflow); in compiled code the overload
+    below picks the fast float32 or float64 kernel for the type of ``z``.
+    """
+    z = np.asarray(z)
+    half = z.dtype.type(0.5)
+    return half * (1 + np.tanh(half * z))
 
 
 @overload(_logistic)
