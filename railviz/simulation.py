@@ -181,9 +181,10 @@ def default_time_step(irregularity, speed: float, train=None, track: Track | Non
     float
         The time step [s].
     """
-    limit = band_time_step(irregularity, speed)
     if train is not None and track is not None:
-        limit = min(limit, _mode_time_step(train, track, gravity))
+        limit = max_time_step(train, track, gravity, irregularity=irregularity, speed=speed)
+    else:
+        limit = band_time_step(irregularity, speed)
     if limit >= DEFAULT_TIME_STEP:
         return DEFAULT_TIME_STEP
     digits = 10.0 ** (1 - math.floor(math.log10(limit)))  # two significant digits
