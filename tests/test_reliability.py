@@ -1,8 +1,8 @@
 """Reliability of studies under bad input, shared folders, kills and signals.
 
 Refused inputs exit with status 2, one line on stderr, and leave nothing computed; a folder
-has one writer; a corrupt or NaN record is computed again; SIGTERM/SIGINT stop a real
-study process promptly, mark it interrupted and leave no worker process behind; a study
+has one writer; a corrupt or NaN record is computed again; SIGTERM/SIGINT stop a
+study process without waiting for its running cases, mark it interrupted and leave no worker process behind; a study
 killed with SIGKILL resumes to a bit-identical table.
 """
 
@@ -389,31 +389,57 @@ def _gone(procs, timeout=10.0):
     return alive
 
 
+# The study's cases never end by themselves: they write a mark that they started, then wait
+# for ever. The study can only end by cancelling them, so the test needs no clock to tell a
+# prompt stop from one that waits for the running cases (which would hang, caught below).
+_BLOCKING_CLI = """
+import functools, os, sys, time
+from pathlib import Path
+from railviz.studies import _cli, runner
+
+def wait_for_ever(case):
+    Path(os.environ["STARTED"], f"{os.getpid()}-{case.speed}").touch()
+    while True:
+        time.sleep(1.0)
+
+_cli.run_study = functools.partial(runner.run_study, evaluate=wait_for_ever)
+sys.exit(_cli.main(sys.argv[1:]))
+"""
+
+
 @pytest.mark.parametrize("sig, jobs", [(signal.SIGTERM, "2"), (signal.SIGINT, "1")])
-def test_signal_stops_a_study_promptly_and_marks_it(tmp_path, sig, jobs):
-    # cases of about ten seconds each: stopping within a few means not waiting for a case
-    toml = _long_study(tmp_path / "s.toml", 4, 8.0, length=60.0)
-    out = tmp_path / "o"
-    proc = _start(toml, out, "--jobs", jobs, "--no-progress")
-    _wait_running(proc, out)
-    time.sleep(1.0)  # inside the first cases
+def test_signal_stops_a_study_without_waiting_for_its_cases_and_marks_it(tmp_path, sig, jobs):
+    toml = _long_study(tmp_path / "s.toml", 4, 8.0)
+    out, started = tmp_path / "o", tmp_path / "started"
+    started.mkdir()
+    script = tmp_path / "blocking_cli.py"
+    script.write_text(_BLOCKING_CLI)
+    proc = subprocess.Popen(
+        [sys.executable, str(script), "study", "run", str(toml), "--out", str(out), "--jobs",
+         jobs, "--no-progress"], cwd=ROOT, env=dict(env(), STARTED=str(started)),
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120.0  # a guard against a hang, not a speed requirement
+    while len(list(started.iterdir())) < int(jobs):  # every worker inside a case
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "the cases did not start"
+        time.sleep(0.02)
     workers = _descendants(proc.pid)
-    t0 = time.monotonic()
     proc.send_signal(sig)
     try:
-        _, err = proc.communicate(timeout=30)
-    finally:
-        proc.kill()
-    elapsed = time.monotonic() - t0
+        _, err = proc.communicate(timeout=120)
+    except subprocess.TimeoutExpired:
+        for process in [*workers, proc]:  # the cases never end: leave none of them running
+            process.kill()
+        pytest.fail("the study did not stop: it waits for cases that never end")
     assert proc.returncode == 130, err
-    assert elapsed < 8.0, f"took {elapsed:.1f} s to stop"  # one case takes about 10 s or more
     assert f"interrupted by {signal.Signals(sig).name}" in err and "Traceback" not in err
     meta = json.loads((out / "meta.json").read_text())
     assert meta["state"] == "interrupted" and meta["signal"] == signal.Signals(sig).name
     assert (out / "results.csv").is_file()
+    status = study_status(out)
+    assert status.state == "interrupted" and status.done == 0 and status.left == 4
     assert not _gone(workers), "worker processes left behind"
     assert not FolderLock(out).held_elsewhere()
-    assert study_status(out).state == "interrupted"
 
 
 def _kill_and_resume(tmp_path, kills: int, rng) -> tuple[int, int, bytes]:
