@@ -46,9 +46,10 @@ __all__ = [
     "UNITS",
 ]
 
-# Each vehicle is written out parameter by parameter, as a column of the paper's tables: the
-# three look alike on purpose, so that every value can be checked against its source line by
-# line (a loop over a table would hide which number came from where).
+# The vehicles are written out value by value as the paper prints them, so that every number
+# can be checked against its source line by line: the ALn 688 as a column of Table 1, with the
+# estimates for what the table lacks beside them; the C62A and the ETR 500 as the rows of
+# Table 3, the two vehicles side by side (a single table, not two look-alike calls).
 
 #: ALn 688 diesel railcar of the validation case (paper, Table 1).
 ALN688 = Vehicle(
@@ -77,55 +78,49 @@ ALN688 = Vehicle(
     ),
 )
 
+#: Paper Table 3, row by row as printed: parameter -> (C62A, ETR500).
+_TABLE_3 = {                                # C62A      ETR500
+    "car_body_mass": (77000.0, 29670.0),    # M_c [kg]
+    "bogie_mass": (1100.0, 6250.0),         # M_t [kg]
+    "wheelset_mass": (1200.0, 1580.0),      # M_w [kg]
+    "car_body_pitch_inertia": (1.2e6, 1.824e6),     # J_c [kg m^2]
+    "bogie_pitch_inertia": (760.0, 2500.0),         # J_t [kg m^2]
+    "primary_stiffness": (2.14e6, 1.6175e6),        # K_s1 [N/m]
+    "primary_damping": (49000.0, 1470.0),           # C_s1 [N s/m]
+    "secondary_stiffness": (5.32e6, 722200.0),      # K_s2 [N/m]
+    "secondary_damping": (70000.0, 63800.0),        # C_s2 [N s/m]
+}
+#: The geometry Table 3 lacks, from published vehicle data: parameter -> (C62A, ETR500).
+#: C62A: bogie centres 8.7 m, three-piece bogie wheelbase 1.75 m, wheel diameter 0.84 m,
+#: length over couplers 13.438 m. ETR 500 power car: bogie centres 11.0 m, wheelbase 3.0 m,
+#: wheel diameter 1.04 m, length 20.25 m (rounded).
+_TABLE_3_GEOMETRY = {
+    "half_bogie_spacing": (8.7 / 2.0, 11.0 / 2.0),
+    "half_wheelbase": (1.75 / 2.0, 3.0 / 2.0),
+    "wheel_radius": (0.42, 0.52),
+    "length": (13.438, 20.25),
+}
+_TABLE_3_VEHICLES = ("C62A", "ETR500")
+
+
+def _table_3_vehicle(name: str, source: str) -> Vehicle:
+    """The column ``name`` of Table 3, completed with its geometry."""
+    column = _TABLE_3_VEHICLES.index(name)
+    values = {key: row[column] for key, row in (_TABLE_3 | _TABLE_3_GEOMETRY).items()}
+    return Vehicle(name=name, source=source, **values)
+
+
 #: C62A open freight wagon of the sensitivity study (paper, Table 3).
-C62A = Vehicle(
-    name="C62A",
-    car_body_mass=77000.0,
-    car_body_pitch_inertia=1.2e6,
-    bogie_mass=1100.0,
-    bogie_pitch_inertia=760.0,
-    wheelset_mass=1200.0,
-    primary_stiffness=2.14e6,
-    primary_damping=49000.0,
-    secondary_stiffness=5.32e6,
-    secondary_damping=70000.0,
-    # Table 3 lacks geometry: published C62A data (bogie centres 8.7 m, three-piece bogie
-    # wheelbase 1.75 m, wheel diameter 0.84 m, length over couplers 13.44 m).
-    half_bogie_spacing=8.7 / 2.0,
-    half_wheelbase=1.75 / 2.0,
-    wheel_radius=0.42,
-    length=13.438,
-    source=(
-        "Paper Table 3 (masses, inertias, suspension). Geometry not in the paper: published "
-        "C62A wagon data, bogie centres 8.7 m, wheelbase 1.75 m, wheel diameter 0.84 m, "
-        "length 13.438 m (stated estimates where sources vary)."
-    ),
-)
+C62A = _table_3_vehicle("C62A", (
+    "Paper Table 3 (masses, inertias, suspension). Geometry not in the paper: published "
+    "C62A wagon data, bogie centres 8.7 m, wheelbase 1.75 m, wheel diameter 0.84 m, "
+    "length 13.438 m (stated estimates where sources vary)."))
 
 #: ETR 500 high-speed power car of the sensitivity study (paper, Table 3).
-ETR500 = Vehicle(
-    name="ETR500",
-    car_body_mass=29670.0,
-    car_body_pitch_inertia=1.824e6,
-    bogie_mass=6250.0,
-    bogie_pitch_inertia=2500.0,
-    wheelset_mass=1580.0,
-    primary_stiffness=1.6175e6,
-    primary_damping=1470.0,
-    secondary_stiffness=722200.0,
-    secondary_damping=63800.0,
-    # Table 3 lacks geometry: ETR 500 power car, bogie centres 11.0 m, wheelbase 3.0 m,
-    # wheel diameter 1.04 m, length 20.25 m (published data, rounded).
-    half_bogie_spacing=11.0 / 2.0,
-    half_wheelbase=3.0 / 2.0,
-    wheel_radius=0.52,
-    length=20.25,
-    source=(
-        "Paper Table 3 (masses, inertias, suspension). Geometry not in the paper: ETR 500 "
-        "power car data, bogie centres 11.0 m, wheelbase 3.0 m, wheel diameter 1.04 m, "
-        "length 20.25 m (rounded published values; estimates)."
-    ),
-)
+ETR500 = _table_3_vehicle("ETR500", (
+    "Paper Table 3 (masses, inertias, suspension). Geometry not in the paper: ETR 500 "
+    "power car data, bogie centres 11.0 m, wheelbase 3.0 m, wheel diameter 1.04 m, "
+    "length 20.25 m (rounded published values; estimates)."))
 
 # --- Rails ---------------------------------------------------------------------------------
 # Profile masses, areas and second moments of area (about the horizontal axis) as tabulated for
@@ -191,17 +186,36 @@ ALCAMO_MARSALA = Track(
 )
 
 
+#: Paper Table 4, the rail track block (the same for the four UIC60 tracks).
+_TABLE_4_TRACK = {
+    "length": 30.0,                         # l [m]
+    "rail_bending_stiffness": 6145500.0,    # EI [N m^2]
+    "sleeper_spacing": 0.6,                 # l_s [m]
+    "rail_mass": 60.0,                      # m_f [kg/m]
+    "sleeper_mass": 250.0,                  # M_s [kg]
+    "ballast_stiffness": 240e6,             # K_b [N/m]
+    "ballast_mass": 700.0,                  # M_b [kg]
+    "ballast_damping": 58.80e3,             # C_b [N s/m]
+    "ballast_shear_stiffness": 78.40e6,     # K_w [N/m]
+    "ballast_shear_damping": 80e3,          # C_w [N s/m]
+}
+#: Paper Table 4, the fastener blocks: K_p [N/m] and C_p [N s/m].
+_TABLE_4_FASTENERS = {
+    "rigid": {"rail_pad_stiffness": 1000e6, "rail_pad_damping": 100e3},
+    # Table 4 prints C_p = 12000 x 10^3 N s/m, about a hundred times any pad's damping; read as
+    # "120,00 x 10^3" with the decimal comma lost (the table's other entries carry two
+    # decimals), i.e. 120e3 N s/m.
+    "elastic": {"rail_pad_stiffness": 100.42e6, "rail_pad_damping": 120e3},
+}
+#: Paper Table 4, the ground blocks: K_f [N/m] and C_f [N s/m].
+_TABLE_4_GROUNDS = {
+    "sand": {"subgrade_stiffness": 230e6, "subgrade_damping": 48.52e3},
+    "clay": {"subgrade_stiffness": 76.85e6, "subgrade_damping": 64.60e3},
+}
+
+
 def _uic60(fastener: str, ground: str) -> Track:
-    pads = {
-        "rigid": (1000e6, 100e3),
-        # Table 4 prints C_p = 12000 x 10^3 N s/m, about a hundred times any pad's damping; read
-        # as "120,00 x 10^3" with the decimal comma lost (the table's other entries carry two
-        # decimals), i.e. 120e3 N s/m.
-        "elastic": (100.42e6, 120e3),
-    }
-    grounds = {"sand": (230e6, 48.52e3), "clay": (76.85e6, 64.60e3)}
-    kp, cp = pads[fastener]
-    kf, cf = grounds[ground]
+    """The UIC60 track of Table 4 with the given fastener and ground."""
     note = (
         " Elastic-fastener damping: the table's 12000e3 N s/m read as 120e3 N s/m "
         "(lost decimal comma)."
@@ -210,20 +224,7 @@ def _uic60(fastener: str, ground: str) -> Track:
     )
     return Track(
         name=f"uic60-{fastener}-{ground}",
-        rail_bending_stiffness=6145500.0,
-        rail_mass=60.0,
-        length=30.0,
-        sleeper_spacing=0.6,
-        rail_pad_stiffness=kp,
-        rail_pad_damping=cp,
-        sleeper_mass=250.0,
-        ballast_stiffness=240e6,
-        ballast_damping=58.80e3,
-        ballast_mass=700.0,
-        ballast_shear_stiffness=78.40e6,
-        ballast_shear_damping=80e3,
-        subgrade_stiffness=kf,
-        subgrade_damping=cf,
+        **_TABLE_4_TRACK, **_TABLE_4_FASTENERS[fastener], **_TABLE_4_GROUNDS[ground],
         rail_head_radius=0.3,
         # The paper's EI (E I = 6.1455e6 N m^2) and m_r with the 60E1 section.
         rail_area=RAIL_60E1.area,
