@@ -25,6 +25,7 @@ import pandas as pd
 from railviz.result import ABSOLUTE_OUTPUTS, DYNAMIC_OUTPUTS
 from railviz.studies import schema
 from railviz.studies.case import INPUT_COLUMNS
+from railviz.studies.design import paper_factorial
 from railviz.units import kmh_to_m_s
 
 __all__ = [
@@ -125,19 +126,21 @@ FACTOR_LABELS = {
 CONFOUNDED_PAIRS: tuple[tuple[str, str], ...] = tuple(
     v for v in INPUTS_OF_FACTOR.values() if len(v) == 2)
 
-#: The paper's factorial levels (Tables 3-4) as the study table records them [SI units].
-PAPER_LEVELS = {
-    "vehicle": {"C62A": {"vehicle_mass_kg": 77000.0 + 2 * 1100.0 + 4 * 1200.0,
-                         "secondary_stiffness_N_m": 5320000.0},
-                "ETR500": {"vehicle_mass_kg": 29670.0 + 2 * 6250.0 + 4 * 1580.0,
-                           "secondary_stiffness_N_m": 722200.0}},
-    "fastener": {"rigid": {"rail_pad_stiffness_N_m": 1000e6, "rail_pad_damping_N_s_m": 100e3},
-                 "elastic": {"rail_pad_stiffness_N_m": 100.42e6, "rail_pad_damping_N_s_m": 120e3}},
-    "ground": {"sand": {"subgrade_stiffness_N_m": 230e6, "subgrade_damping_N_s_m": 48.52e3},
-               "clay": {"subgrade_stiffness_N_m": 76.85e6, "subgrade_damping_N_s_m": 64.60e3}},
-    "irregularity": {"sncf": {"irregularity_code": 1}, "fra5": {"irregularity_code": 2}},
-    "speed_kmh": {54.0: {}, 72.0: {}, 108.0: {}, 144.0: {}},
-}
+def _paper_levels() -> dict:
+    """Factor -> level -> the inputs it sets, read from the cases of the paper's factorial."""
+    levels: dict[str, dict] = {factor: {} for factor in FACTORS}
+    for case in paper_factorial(n_modes=None):
+        labels, inputs = case.factor_labels(), case.inputs()
+        for factor in FACTORS:
+            levels[factor][labels[factor]] = {
+                name: inputs[name] for name in INPUTS_OF_FACTOR[factor] if name != "speed_m_s"}
+    return levels
+
+
+#: The paper's factorial levels (Tables 3-4) as the study table records them [SI units],
+#: from the presets and the spectrum registry (through the factorial's cases), so the values
+#: are declared once.
+PAPER_LEVELS = _paper_levels()
 
 
 def paper_input_ranges() -> dict[str, tuple[float, float]]:

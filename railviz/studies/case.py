@@ -449,8 +449,7 @@ class Case:
             "speed_m_s": self.speed,
             "rail_pad_damping_N_s_m": track.rail_pad_damping,
             "rail_pad_stiffness_N_m": track.rail_pad_stiffness,
-            "vehicle_mass_kg": vehicle.car_body_mass + 2.0 * vehicle.bogie_mass
-            + 4.0 * vehicle.wheelset_mass,
+            "vehicle_mass_kg": vehicle.total_mass,
             "secondary_stiffness_N_m": vehicle.secondary_stiffness,
             "subgrade_stiffness_N_m": track.subgrade_stiffness,
             "subgrade_damping_N_s_m": track.subgrade_damping,

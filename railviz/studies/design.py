@@ -456,10 +456,11 @@ def case_from_inputs(
     spectrum = find_spectrum("sncf").name if code < 1.5 else find_spectrum("fra", fra_class).name
 
     vehicle = presets.vehicle(base_vehicle)
-    body = v["vehicle_mass_kg"] - 2.0 * vehicle.bogie_mass - 4.0 * vehicle.wheelset_mass
+    running_gear = vehicle.total_mass - vehicle.car_body_mass  # bogies and wheelsets [kg]
+    body = v["vehicle_mass_kg"] - running_gear
     if body <= 0.0:
         raise ValueError(
-            f"vehicle_mass_kg must be > {2 * vehicle.bogie_mass + 4 * vehicle.wheelset_mass:g} "
+            f"vehicle_mass_kg must be > {running_gear:g} "
             f"[kg] (bogies and wheelsets of the {base_vehicle}), got {v['vehicle_mass_kg']!r}")
     vehicle = vehicle.replace(
         car_body_mass=body,
