@@ -1,7 +1,9 @@
-"""argparse ``type=`` converters shared by the command-line sub-commands.
+"""argparse ``type=`` converters and the help formatter shared by the command-line sub-commands.
 
-Each rejects a bad value with :class:`argparse.ArgumentTypeError`, which argparse prints as a
-one-line usage error with exit status 2, before anything runs.
+Each converter rejects a bad value with :class:`argparse.ArgumentTypeError`, which argparse
+prints as a one-line usage error with exit status 2, before anything runs.
+:class:`DefaultsHelpFormatter` gives every option's ``--help`` line its default, spelt
+``(default: X)`` in every sub-command.
 """
 
 from __future__ import annotations
@@ -13,8 +15,22 @@ from railviz._validation import MAX_SAMPLES, MAX_VEHICLES
 from railviz.parameters import FieldInfo, field_info
 from railviz.track import Track
 
-__all__ = ["integer", "from_field", "positive_int", "nonnegative_int", "jobs", "positive_float",
+__all__ = ["DefaultsHelpFormatter", "integer", "from_field", "positive_int", "nonnegative_int", "jobs", "positive_float",
            "number", "samples", "modes", "vehicles", "track_length", "filter_cutoff", "out_path"]
+
+
+class DefaultsHelpFormatter(argparse.HelpFormatter):
+    """Appends ``(default: X)`` to an option's help unless its text already states a default.
+
+    Options without a value (flags), without a default (``None``) or hidden are left alone.
+    """
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if ("default" in text or action.default in (None, False, argparse.SUPPRESS)
+                or not action.option_strings or text == argparse.SUPPRESS):
+            return text
+        return f"{text} (default: %(default)s)"
 
 
 def integer(low: int, high: int | None = None, *, allow: tuple = (), what: str = ""):

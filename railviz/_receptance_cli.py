@@ -129,14 +129,14 @@ def _cmd_decay_rate(args) -> int:
 def _common(p, fmin: str, fmax: str) -> None:
     p.add_argument("--track", default="alcamo-marsala", help=f"track preset {presets.track_names()}")
     p.add_argument("--rail-model", default="euler", metavar="euler|timoshenko",
-                   help="beam theory of the rail (default euler)")
+                   help="beam theory of the rail (default: euler)")
     p.add_argument("--rail", default=None, metavar="PROFILE",
                    help=f"put this rail profile in the track {presets.rail_names()}")
     p.add_argument("--position", default="midspan", metavar="midspan|sleeper|X",
-                   help="excitation point: mid-span, over a sleeper, or X metres (default midspan)")
-    p.add_argument("--fmin", default=fmin, help=f"lowest frequency [Hz] (default {fmin})")
-    p.add_argument("--fmax", default=fmax, help=f"highest frequency [Hz] (default {fmax})")
-    p.add_argument("--modes", default=None, help="number of rail modes (default the track's)")
+                   help="excitation point: mid-span, over a sleeper, or X metres (default: midspan)")
+    p.add_argument("--fmin", default=fmin, help=f"lowest frequency [Hz] (default: {fmin})")
+    p.add_argument("--fmax", default=fmax, help=f"highest frequency [Hz] (default: {fmax})")
+    p.add_argument("--modes", default=None, help="number of rail modes (default: the track's)")
     p.add_argument("--out", default=None, metavar="FILE.csv", help="write a tidy CSV table")
 
 

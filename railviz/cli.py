@@ -38,17 +38,6 @@ class CliError(Exception):
     """A user error: printed as one line, exit status 2."""
 
 
-class _DefaultsHelpFormatter(argparse.HelpFormatter):
-    """Appends ``(default: X)`` to an option's help unless its text already states one."""
-
-    def _get_help_string(self, action):
-        text = action.help or ""
-        if ("default" in text or action.default in (None, False, argparse.SUPPRESS)
-                or action.option_strings == []):
-            return text
-        return f"{text} (default: %(default)s)"
-
-
 def _irregularity_from_args(args):
     parts = []
     if args.irregularity and args.irregularity != "none":
@@ -205,7 +194,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(
         dest="command", required=True,
         parser_class=functools.partial(argparse.ArgumentParser,
-                                       formatter_class=_DefaultsHelpFormatter))
+                                       formatter_class=argtypes.DefaultsHelpFormatter))
 
     sim = sub.add_parser("simulate", help="run one vehicle or train over a track")
     sim.add_argument("--vehicle", default="ALn688", help=f"vehicle preset {presets.vehicle_names()}")

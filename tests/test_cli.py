@@ -1,3 +1,4 @@
+import argparse
 import subprocess
 import sys
 
@@ -5,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from railviz.cli import main
+from railviz.cli import build_parser, main
 
 
 def test_simulate_writes_csv_with_units(tmp_path, capsys):
@@ -92,3 +93,29 @@ def test_presets_command_unknown_name_is_one_line(capsys):
     assert main(["presets", "TGV"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("railviz: error: preset must be one of")
+
+
+def _parsers(parser, path=("railviz",)):
+    """Every (command path, parser) below ``parser``, sub-commands of sub-commands too."""
+    yield path, parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from _parsers(sub, (*path, name))
+
+
+def test_every_help_shows_each_default_in_one_spelling():
+    seen = 0
+    for path, parser in _parsers(build_parser()):
+        text = " ".join(parser.format_help().split())
+        assert "[default:" not in text and "(default " not in text, path
+        formatter = parser._get_formatter()
+        for action in parser._actions:
+            if (not action.option_strings or action.help == argparse.SUPPRESS
+                    or action.default in (None, False, argparse.SUPPRESS)
+                    or isinstance(action, (argparse._HelpAction, argparse._VersionAction))):
+                continue
+            line = formatter._expand_help(action)
+            assert "default" in line, f"{' '.join(path)} {action.option_strings[0]}: {line!r}"
+            seen += 1
+    assert seen > 30  # simulate, study, sensitivity, receptance, decay-rate and app options

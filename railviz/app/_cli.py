@@ -21,9 +21,9 @@ def _cmd_app(args) -> int:
 def register(sub) -> None:
     """Add the ``app`` subcommand to the ``railviz`` parser's subparsers ``sub``."""
     app = sub.add_parser("app", help="serve the dashboard in the browser (this machine only by default)")
-    app.add_argument("--port", type=integer(1, 65535), default=5006, help="TCP port (default 5006)")
+    app.add_argument("--port", type=integer(1, 65535), default=5006, help="TCP port (default: 5006)")
     app.add_argument("--address", default="127.0.0.1",
-                     help="address to listen on (default 127.0.0.1: this machine only; 0.0.0.0 for every "
+                     help="address to listen on (default: 127.0.0.1: this machine only; 0.0.0.0 for every "
                           "interface)")
     app.add_argument("--show", action="store_true", help="open the page in the browser")
     app.add_argument("--workers", type=integer(1, 64), default=min(2, os.cpu_count() or 1),

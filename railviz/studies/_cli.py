@@ -30,18 +30,6 @@ from railviz.studies.studyfile import load_study
 __all__ = ["register", "main"]
 
 
-class _Formatter(argparse.HelpFormatter):
-    """Shows each option's default in ``--help`` (unless the help text says it already)."""
-
-    def _get_help_string(self, action):
-        text = action.help or ""
-        default = action.default
-        if ("default" in text or default in (None, False, argparse.SUPPRESS)
-                or action.option_strings == [] or text == argparse.SUPPRESS):
-            return text
-        return f"{text} [default: {default}]"
-
-
 def _add_backend(g, with_help: bool = True) -> None:
     h = (lambda text: text) if with_help else (lambda text: argparse.SUPPRESS)
     g.add_argument("--jobs", type=argtypes.jobs, default=-1, metavar="N",
@@ -83,7 +71,7 @@ def register(subparsers) -> None:
     study.set_defaults(func=lambda args: (study.print_help(), 2)[1])
 
     p = sub.add_parser("paper", help="the paper's 64-case factorial (section 3.1)",
-                       formatter_class=_Formatter)
+                       formatter_class=argtypes.DefaultsHelpFormatter)
     _add_running(p)
     p.add_argument("--dt", type=argtypes.positive_float, default=1e-4, help="time step [s]")
     p.add_argument("--modes", type=argtypes.modes, default=None, metavar="K", dest="modes",
@@ -94,19 +82,19 @@ def register(subparsers) -> None:
     p.set_defaults(func=_cmd_paper)
 
     p = sub.add_parser("run", help="run a study defined in a TOML file",
-                       formatter_class=_Formatter)
+                       formatter_class=argtypes.DefaultsHelpFormatter)
     p.add_argument("study_file", metavar="STUDY.toml")
     _add_running(p)
     p.set_defaults(func=_cmd_run)
 
     p = sub.add_parser("resume", help="resume the study in a folder (its study.toml)",
-                       formatter_class=_Formatter)
+                       formatter_class=argtypes.DefaultsHelpFormatter)
     p.add_argument("folder", metavar="DIR", type=argtypes.out_path)
     _add_backend(p.add_argument_group("running"))
     p.set_defaults(func=_cmd_resume)
 
     p = sub.add_parser("status", help="done, failed and left tasks of a study folder",
-                       formatter_class=_Formatter)
+                       formatter_class=argtypes.DefaultsHelpFormatter)
     p.add_argument("folder", metavar="DIR", type=argtypes.out_path)
     p.add_argument("--errors", type=argtypes.nonnegative_int, default=5, metavar="N",
                    help="show the errors of up to N failed tasks")
