@@ -90,12 +90,17 @@ def _cmd_simulate(args) -> int:
     track = presets.track(args.track)
     train = railviz.Train.of(vehicle, args.vehicles, args.spacing)
     observe = _observe_list(args.observe)
+    fitted = ""
     if args.track_length is not None:
         track = track.replace(length=args.track_length, mode_count=None)
     elif args.vehicles > 1:
         # A whole train needs a longer section than the paper's: extend the preset by whole
         # sleeper bays (same build-up) until every wheel passes the observation points.
-        track = railviz.fit_track(track, train, observe=observe)
+        longer = railviz.fit_track(track, train, observe=observe)
+        if longer.length != track.length:
+            fitted = (f" (lengthened from {track.length:g} to {longer.length:g} m for every "
+                      "wheel to pass the observation points)")
+        track = longer
     irregularity = _irregularity_from_args(args)
     result = railviz.simulate(
         train, track, kmh_to_m_s(args.speed_kmh), irregularity, dt=args.dt, n_modes=args.modes,
@@ -105,8 +110,9 @@ def _cmd_simulate(args) -> int:
     )
     if args.out:
         atomic_write_csv(args.out, result.to_dataframe())
-    print(f"railviz {railviz.__version__}: {result.description['vehicle']} on {track.name} "
-          f"at {args.speed_kmh:g} km/h, irregularity: {result.description['irregularity']}")
+    print(f"railviz {railviz.__version__}: {result.description['vehicle']} on "
+          f"{result.description['track']}{fitted} at {args.speed_kmh:g} km/h, irregularity: "
+          f"{result.description['irregularity']}")
     for note in result.description["resolution"]:
         print(f"  note: {note}")
     for name, (value, unit) in result.summary().items():
