@@ -127,6 +127,11 @@ class PointResponse:
     sleeper_displacement_self_weight: float
     rail_sleeper_force_self_weight: float
 
+    def __repr__(self) -> str:
+        # a line, not pages of arrays: where the point is and how long its histories are
+        return (f"PointResponse(at {self.position:g} m, sleeper {self.sleeper} at "
+                f"{self.sleeper_position:g} m, {len(self.rail_displacement)} samples)")
+
     @property
     def rail_displacement_relative(self) -> np.ndarray:
         """Rail displacement relative to the unloaded track [m]."""
