@@ -43,7 +43,8 @@ def test_paper_factorial_has_64_distinct_cases(paper):
                c.factor_labels()["ground"], c.factor_labels()["irregularity"],
                c.factor_labels()["speed_kmh"]) for c in paper}
     assert len(levels) == 64
-    Study(tuple(paper))  # no duplicates
+    study = Study(tuple(paper), name="paper")  # no duplicates
+    assert repr(study) == "Study('paper', 64 cases, 1 sample each)"  # a line, not 64 cases
 
 
 def test_paper_factorial_levels(paper):

@@ -171,6 +171,13 @@ class Study:
     def __len__(self) -> int:
         return len(self.cases)
 
+    def __repr__(self) -> str:
+        # a line, not every case written out (a paper study's would run to pages)
+        name = f"{self.name!r}, " if self.name else ""
+        seed = "" if self.seed is None else f", seed {self.seed}"
+        return (f"Study({name}{len(self.cases)} cases, {self.n_samples} "
+                f"sample{'s' if self.n_samples > 1 else ''} each{seed})")
+
     def replace(self, **changes) -> "Study":
         return dataclasses.replace(self, **changes)
 
