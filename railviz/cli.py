@@ -16,6 +16,8 @@ import textwrap
 import warnings
 from pathlib import Path
 
+from tqdm import tqdm
+
 import railviz
 from railviz import _argtypes as argtypes
 from railviz import irregularity as irr
@@ -275,10 +277,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _show_warning_on_one_line(message, category, filename, lineno, file=None, line=None):
-    """Print a warning as ``railviz: warning: ...``, without the source line."""
-    text = " ".join(str(message).split())
-    print(f"railviz: warning: {text}", file=sys.stderr if file is None else file)
+class _OneLineWarnings:
+    """Shows each distinct warning once, as ``railviz: warning: ...``, without a source line.
+
+    A study checks each of its cases, and many cases may raise the same warning: the user
+    needs to read it once.
+    """
+
+    def __init__(self):
+        self.shown: set[str] = set()
+
+    def __call__(self, message, category, filename, lineno, file=None, line=None):
+        text = " ".join(str(message).split())
+        if text not in self.shown:
+            self.shown.add(text)
+            # tqdm.write puts the line above a progress bar instead of through it
+            tqdm.write(f"railviz: warning: {text}", file=sys.stderr if file is None else file)
 
 
 def main(argv=None) -> int:
@@ -287,7 +301,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         with warnings.catch_warnings():
-            warnings.showwarning = _show_warning_on_one_line
+            warnings.showwarning = _OneLineWarnings()
             return int(args.func(args) or 0)
     except (ValueError, OSError, CliError) as exc:
         print(f"railviz: error: {exc}", file=sys.stderr)

@@ -6,6 +6,7 @@ for speeds above 60 m/s and can be told (through an environment variable) to int
 
 import json
 import os
+import subprocess
 import sys
 
 import cloudpickle
@@ -28,6 +29,7 @@ from railviz.studies import (
     summarize,
 )
 from railviz._files import atomic_write_text
+from railviz._validation import RailvizWarning
 from railviz.studies.store import CaseStore
 
 # worker processes (loky, Dask) get this module's functions by value, not by import
@@ -284,3 +286,42 @@ def test_lost_dask_worker_keeps_the_others(tmp_path):
     assert study_status(tmp_path).left == run.lost
     again = run_study(study, tmp_path, n_jobs=1, progress=False, evaluate=fake_evaluate)
     assert (again.computed, again.reused) == (run.lost, run.computed)
+
+
+def warning_evaluate(case):
+    """The stand-in, warning twice per case the same way (as a simulation may)."""
+    import warnings
+
+    for _ in range(2):
+        warnings.warn(f"a warning of every case\n  on two lines (speed > {4.0} m/s)",
+                      UserWarning, stacklevel=2)
+    return fake_evaluate(case)
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_a_cases_warnings_travel_in_its_record_and_show_once(tmp_path, jobs):
+    study = make_study(4)
+    with pytest.warns(RailvizWarning) as shown:
+        run = run_study(study, tmp_path, n_jobs=jobs, progress=False, evaluate=warning_evaluate)
+    assert run.computed == 4 and run.failed == 0
+    message = "a warning of every case on two lines (speed > 4.0 m/s)"
+    records = CaseStore(tmp_path).read_all()
+    assert [rec["warnings"] for rec in records.values()] == [[message]] * 4
+    assert [str(w.message) for w in shown] == [message]  # once for the run, not per case
+
+
+def test_study_command_prints_a_cases_warning_once_on_one_line(tmp_path):
+    # a real simulation in loky workers: a wheel flat whose radius is not the wheel's warns
+    toml = tmp_path / "w.toml"
+    toml.write_text(
+        '[defaults]\nvehicle = "C62A"\ntrack = { preset = "uic60-rigid-sand", length = 20.0 }\n'
+        'irregularity = { kind = "wheel_flat", depth = 0.0002, length = 0.05, '
+        "wheel_radius = 0.3 }\nn_modes = 40\n[grid]\nspeed_kmh = [40, 50]\n")
+    proc = subprocess.run(
+        [sys.executable, "-m", "railviz.cli", "study", "run", str(toml), "--out",
+         str(tmp_path / "o"), "--jobs", "2", "--no-progress"],
+        capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("railviz: warning: the wheel flat's "
+                                                   "wheel_radius (0.3 m) differs"), lines

@@ -43,6 +43,7 @@ import signal
 import sys
 import threading
 import time
+import warnings
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
@@ -51,6 +52,7 @@ from typing import Callable, Iterable, Iterator, Sequence
 import pandas as pd
 
 import railviz
+from railviz._validation import RailvizWarning
 from railviz._files import railviz_version
 from railviz.studies.case import Case
 from railviz.studies.design import Study, StudyDefinitionError, Task
@@ -120,14 +122,22 @@ def run_task(task: Task, evaluate: Evaluate | None = None) -> dict:
 
     The record holds ``key``, ``case_id``, ``sample``, ``seed``, ``status`` (``"ok"`` or
     ``"failed"``), ``error`` (``"ExceptionType: message"``), ``outputs``, ``report``,
-    ``wall_time_s``, ``traceback`` (failures) and the worker's ``railviz_version``.
+    ``wall_time_s``, ``traceback`` (failures), the worker's ``railviz_version`` and, if the
+    run warned, ``warnings`` (the distinct messages).
     """
     evaluate = simulate_case if evaluate is None else evaluate
     t0 = time.perf_counter()
     record = {"key": task.key, "case_id": task.case_id, "sample": task.sample, "seed": task.seed,
               "railviz_version": railviz_version(), "host": _host()}
     try:
-        raw = dict(evaluate(task.case))
+        # A case's warnings travel in its record, so that every backend reports them alike:
+        # a worker process would print them with their source lines, once per case.
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            raw = dict(evaluate(task.case))
+        messages = list(dict.fromkeys(" ".join(str(w.message).split()) for w in caught))
+        if messages:
+            record["warnings"] = messages
         report = raw.pop("report", None)
         outputs = {}
         for name in OUTPUT_COLUMNS:
@@ -505,10 +515,15 @@ def _unique(tasks: Iterable[Task]) -> list[Task]:
 def _execute(todo, evaluate, backend, on_record, progress):
     """Run ``todo`` on ``backend``; ``on_record`` gets each record. Returns interrupted flag."""
     gen = backend.run(todo, evaluate)
+    shown: set[str] = set()
     try:
         for record in gen:
             on_record(record)
             progress.update(record)
+            for message in record.get("warnings", ()):
+                if message not in shown:  # each distinct warning once per run
+                    shown.add(message)
+                    warnings.warn(message, RailvizWarning, stacklevel=2)
     except KeyboardInterrupt:
         backend.cancel()
         return True
