@@ -304,6 +304,31 @@ def test_corrupt_and_nan_records_are_reported_and_recomputed(tmp_path, capsys):
     pd.testing.assert_frame_equal(again.table, first)
 
 
+def test_records_of_an_older_railviz_are_recomputed_with_one_line_saying_why(tmp_path, capsys):
+    # records written before two of today's outputs existed: sound, but short of columns
+    study = fake_study(4)
+    first = run_study(study, tmp_path, n_jobs=1, progress=False, evaluate=fake_evaluate).table
+    added = [OUTPUT_COLUMNS[-1], OUTPUT_COLUMNS[-2]]
+    for case in study.cases[:3]:
+        path = tmp_path / "cases" / f"{case.case_id}.json"
+        rec = json.loads(path.read_text())
+        for name in added:
+            del rec["outputs"][name]
+        path.write_text(json.dumps(rec))
+    status = study_status(tmp_path)
+    assert (status.done, status.left, status.bad, status.outdated) == (1, 3, 0, 3)
+    assert cli_main(["study", "status", str(tmp_path)]) == 0
+    assert "3 records of an older railviz" in capsys.readouterr().out
+    again = run_study(study, tmp_path, n_jobs=1, progress=False, evaluate=fake_evaluate)
+    assert (again.computed, again.reused) == (3, 1)
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert lines == [f"railviz: 3 records in cases/ written by an older railviz lack the "
+                     f"outputs {', '.join(sorted(added, key=OUTPUT_COLUMNS.index))}; computing "
+                     "them again"]
+    pd.testing.assert_frame_equal(again.table, first)
+    assert study_status(tmp_path).outdated == 0
+
+
 def test_status_writes_nothing(tmp_path):
     run_study(fake_study(3), tmp_path, n_jobs=1, progress=False, evaluate=fake_evaluate)
     (tmp_path / "results.csv").unlink()

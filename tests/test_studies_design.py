@@ -232,6 +232,10 @@ def test_toml_round_trip(paper):
     assert again == custom and again.case_id == custom.case_id
     raw = custom.replace(filter_cutoff=None)
     assert study_from_toml(Study((raw,)).to_toml()).cases[0] == raw
+    # observation points are part of the case: a folder's study.toml must give them back
+    watched = custom.replace(observe=[12.0, 12.5])
+    back = study_from_toml(Study((watched,)).to_toml()).cases[0]
+    assert back.observe == (12.0, 12.5) and back.case_id == watched.case_id != custom.case_id
 
 
 def test_example_speed_sweep_file_loads():
@@ -306,6 +310,10 @@ def test_toml_grid_defaults_and_cases(tmp_path):
         ("[grid]\nspeed_kmh = 54\n", r"\[grid\] speed_kmh: must be a non-empty list"),
         ("[study]\nsamples = 0\n[[case]]\nvehicle = 'ETR500'\ntrack = 'uic60-rigid-sand'\n"
          "speed = 3\n", r"\[study\]: n_samples must be an integer"),
+        ("[[case]]\nvehicle = 'ETR500'\ntrack = 'uic60-rigid-sand'\nspeed = 3\n"
+         "observe = 'mid'\n", r"observe: must be a position \[m\] or a list of positions"),
+        ("[[case]]\nvehicle = 'ETR500'\ntrack = 'uic60-rigid-sand'\nspeed = 3\n"
+         "observe = [1000.0]\n", r"observe must hold positions in \(0, 30\) m"),
         ("[studdy]\n", r"top level: unknown key 'studdy'"),
         ("", r"no cases"),
         ("[[case]\n", r"not valid TOML"),

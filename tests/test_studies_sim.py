@@ -172,6 +172,6 @@ def test_cli_help_shows_defaults_and_one_spelling(capsys):
     with pytest.raises(SystemExit):
         cli_main(["study", "paper", "--help"])
     text = " ".join(capsys.readouterr().out.split())
-    assert "[default: 0.0001]" in text and "[default: -1]" in text and "[default: 5]" in text
+    assert "(default: 0.0001)" in text and "(default: -1)" in text and "(default: 5)" in text
     assert "--modes K" in text and "--n-modes" not in text  # the old spelling: hidden alias
-    assert "(default: None)" not in text and "[default: False]" not in text
+    assert "(default: None)" not in text and "(default: False)" not in text

@@ -253,6 +253,8 @@ def _case_to_table(case: Case) -> dict:
         if d[key] is not None:
             table[key] = d[key]
     table["filter_cutoff"] = "none" if d["filter_cutoff"] is None else d["filter_cutoff"]
+    if d.get("observe") is not None:
+        table["observe"] = list(d["observe"])
     if d["labels"]:
         table["labels"] = d["labels"]
     return table

@@ -188,9 +188,10 @@ def read_meta(folder) -> dict:
 class StudyStatus:
     """Progress of a study folder: tasks are (case, sample) pairs.
 
-    ``bad`` records were found corrupt or with non-finite outputs (they count as left and are
-    computed again); ``state`` is the last run's (``running``, ``finished``, ``interrupted``,
-    ``error``, or ``killed`` for a run that stopped without saying so).
+    ``bad`` records were found corrupt or with non-finite outputs, ``outdated`` ones were
+    written by an older railviz before some of today's outputs existed (both count as left
+    and are computed again); ``state`` is the last run's (``running``, ``finished``,
+    ``interrupted``, ``error``, or ``killed`` for a run that stopped without saying so).
     """
 
     total: int
@@ -198,6 +199,7 @@ class StudyStatus:
     failed: int
     bad: int = 0
     state: str = ""
+    outdated: int = 0
 
     @property
     def left(self) -> int:
@@ -207,7 +209,10 @@ class StudyStatus:
         text = f"{self.done} done, {self.failed} failed, {self.left} left (of {self.total})"
         if self.bad:
             text += (f"; {self.bad} bad record{'s' if self.bad > 1 else ''} (computed again on "
-                 "resume)")
+                     "resume)")
+        if self.outdated:
+            text += (f"; {self.outdated} record{'s' if self.outdated > 1 else ''} of an older "
+                     "railviz, without today's outputs (computed again on resume)")
         return text + (f"; last run {self.state}" if self.state else "")
 
 
@@ -243,10 +248,12 @@ def study_status(folder: str | os.PathLike, *, write: bool = False) -> StudyStat
             failed += rec["status"] == "failed"
     keys = {row["key"] for row in rows}
     bad = sum(1 for k in store.problems if k in keys)
+    outdated = sum(1 for k in store.outdated if k in keys)
     if write:
         with FolderLock(folder):
             write_outputs(folder, study, build_table(rows, records))
-    return StudyStatus(total=len(rows), done=done, failed=failed, bad=bad, state=_state(folder))
+    return StudyStatus(total=len(rows), done=done, failed=failed, bad=bad, outdated=outdated,
+                       state=_state(folder))
 
 
 def load_results(folder: str | os.PathLike) -> pd.DataFrame:

@@ -64,7 +64,7 @@ from railviz.studies.folder import (
     write_outputs,
 )
 from railviz.studies.schema import OUTPUT_COLUMNS
-from railviz.studies.store import CaseStore, build_table, check_key
+from railviz.studies.store import CaseStore, build_table, check_key, outdated_text
 from railviz.studies.validate import check_case
 
 __all__ = ["run_study", "run_cases", "run_task", "simulate_case", "StudyRun", "StudyInterrupted",
@@ -670,6 +670,10 @@ def _run_locked(study, folder, store, backend, t0, signals, *, progress, retry_f
     tasks, todo, records = _todo(study, store.read_all(), retry_failed)
     for key, problem in sorted(store.problems.items()):
         print(f"railviz: cases/{key}.json: bad record ({problem}); computing it again",
+              file=sys.stderr)
+    if store.outdated:
+        again = "them" if len(store.outdated) > 1 else "it"
+        print(f"railviz: {outdated_text(store.outdated)}; computing {again} again",
               file=sys.stderr)
     done = {t.key for t in tasks if t.key in records}
     wanted = {t.key for t in todo}

@@ -96,12 +96,30 @@ def _record_problem(rec, key: str) -> str:
     if not isinstance(outputs, dict):
         return "no outputs"
     for name in OUTPUT_COLUMNS:
-        value = outputs.get(name)
+        if name not in outputs:
+            continue  # a record of an older railviz: see missing_outputs
+        value = outputs[name]
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            return f"output {name} missing or not a number"
+            return f"output {name} is not a number"
         if not math.isfinite(value):
             return f"output {name} is not finite ({value!r})"
     return ""
+
+
+def missing_outputs(rec: dict) -> tuple[str, ...]:
+    """The table's outputs a sound ``ok`` record lacks: it was written before they existed."""
+    if rec.get("status") != "ok":
+        return ()
+    return tuple(name for name in OUTPUT_COLUMNS if name not in rec["outputs"])
+
+
+def outdated_text(outdated: dict[str, tuple[str, ...]]) -> str:
+    """One line on the records of an older railviz (:attr:`CaseStore.outdated`)."""
+    missing = sorted({name for names in outdated.values() for name in names},
+                     key=OUTPUT_COLUMNS.index)
+    n = len(outdated)
+    return (f"{n} record{'s' if n > 1 else ''} in cases/ written by an older railviz lack "
+            f"the output{'s' if len(missing) > 1 else ''} {', '.join(missing)}")
 
 
 class CaseStore:
@@ -109,13 +127,17 @@ class CaseStore:
 
     Records are checked on read: a record that cannot be parsed, whose key does not match its
     file name, or whose outputs are missing or not finite is reported in :attr:`problems`
-    (``{key: reason}``) and treated as absent, so the task is computed again.
+    (``{key: reason}``) and treated as absent, so the task is computed again. A sound record
+    written by an older railviz, before some of today's outputs existed, is treated as absent
+    too and listed in :attr:`outdated` (``{key: (missing outputs)}``): the table never mixes
+    outputs of two versions in one row, nor leaves a new column empty.
     """
 
     def __init__(self, folder: str | os.PathLike):
         self.folder = Path(folder)
         self.cases = self.folder / "cases"
         self.problems: dict[str, str] = {}
+        self.outdated: dict[str, tuple[str, ...]] = {}
 
     def create(self) -> None:
         self.cases.mkdir(parents=True, exist_ok=True)
@@ -132,6 +154,7 @@ class CaseStore:
         text = json.dumps(record, indent=1, sort_keys=True, default=_json_default, allow_nan=True)
         atomic_write_text(self.path(record["key"]), text + "\n")
         self.problems.pop(record["key"], None)
+        self.outdated.pop(record["key"], None)
 
     def read(self, key: str) -> dict | None:
         """The record for ``key``; ``None`` when missing or unusable (see :attr:`problems`)."""
@@ -148,12 +171,16 @@ class CaseStore:
         if problem:
             self.problems[key] = problem
             return None
+        missing = missing_outputs(rec)
+        if missing:
+            self.outdated[key] = missing
+            return None
         return rec
 
     def read_all(self) -> dict[str, dict]:
         """All usable records by key; temporary files and other names are ignored."""
         out = {}
-        self.problems = {}
+        self.problems, self.outdated = {}, {}
         if not self.cases.is_dir():
             return out
         for entry in os.scandir(self.cases):

@@ -28,7 +28,7 @@ __all__ = ["load_study", "study_from_toml", "StudyDefinitionError", "MAX_STUDY_F
 MAX_STUDY_FILE = 64 * 2**20
 
 _CASE_KEYS = ("vehicle", "track", "speed", "speed_kmh", "irregularity", "n_vehicles", "spacing",
-              "dt", "n_modes", "initial", "filter_cutoff", "labels")
+              "dt", "n_modes", "initial", "filter_cutoff", "observe", "labels")
 _STUDY_KEYS = ("name", "samples", "seed", "percentiles")
 _TOP_KEYS = ("study", "design", "defaults", "grid", "case")
 
@@ -240,7 +240,7 @@ def _case_from_table(table, overrides, source, where, base_dir) -> Case:
     except (ValueError, TypeError) as exc:
         _fail(source, f"{where} irregularity", str(exc))
     kwargs = {}
-    for key in ("n_vehicles", "spacing", "dt", "n_modes", "initial", "filter_cutoff"):
+    for key in ("n_vehicles", "spacing", "dt", "n_modes", "initial", "filter_cutoff", "observe"):
         if key in table:
             kwargs[key] = table.pop(key)
     if kwargs.get("filter_cutoff") == "none":  # TOML has no null: unfiltered accelerations
@@ -272,11 +272,19 @@ _TYPES = {
     "n_vehicles": (int, "an integer"),
     "n_modes": (int, "an integer"),
     "initial": (str, "a string"),
+    "observe": (list, "a position [m] or a list of positions [m]"),
 }
 
 
 def _check_type(source, where, key, value):
     kind, text = _TYPES[key]
+    if kind is list:  # observation points: one number or a list of numbers
+        items = value if isinstance(value, list) else [value]
+        ok = bool(items) and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                 for v in items)
+        if not ok:
+            _fail(source, f"{where} {key}", f"must be {text}, got {value!r}")
+        return
     ok = (isinstance(value, str) if kind is str
           else isinstance(value, int) and not isinstance(value, bool) if kind is int
           else isinstance(value, (int, float)) and not isinstance(value, bool))

@@ -2,8 +2,8 @@
 
 :func:`check_case` builds the case's vehicle, train, track and irregularity and hands them to
 :func:`railviz.simulation.check_run`, the very checks ``simulate`` starts with (ranges, time
-step, the train fitting on the track, step count and memory limits, wheel-flat wheels, the
-irregularity defined along the whole run). A study whose cases all pass runs no case that
+step, the train fitting on the track, every wheel passing every observation point, step count
+and memory limits, wheel-flat wheels, the irregularity defined along the whole run). A study whose cases all pass runs no case that
 fails on its input; a study with one bad case is refused as a whole, naming the case.
 """
 
@@ -35,6 +35,7 @@ def check_case(case: Case) -> RunPlan:
     try:
         return check_run(case.train(), case.resolved_track(), case.speed,
                          case.build_irregularity(), dt=case.dt, n_modes=case.n_modes,
-                         initial=case.initial, filter_cutoff=case.filter_cutoff)
+                         initial=case.initial, filter_cutoff=case.filter_cutoff,
+                         observe=case.observe)
     except (ValueError, TypeError, OSError) as exc:
         raise ValueError(without_file_content(str(exc))) from None
