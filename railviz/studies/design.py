@@ -40,7 +40,7 @@ import tomli_w
 from railviz import presets
 from railviz._files import atomic_write_text, railviz_version
 from railviz._validation import MAX_SAMPLES, MAX_TASKS, check_in_range, check_integer
-from railviz.irregularity import RandomProfile, find_spectrum
+from railviz.irregularity import RandomProfile, find_spectrum, spectra, spectrum_families
 from railviz.studies.case import NO_SEED, Case
 from railviz.studies.schema import INPUT_COLUMNS
 from railviz.studies.validate import check_case
@@ -350,7 +350,7 @@ def paper_factorial(
         64 cases with the default arguments.
     """
     fra_class = check_integer("fra_class", fra_class, 1, 6)
-    spectra = (find_spectrum("sncf").name, find_spectrum("fra", fra_class).name)
+    paper_spectra = (_paper_spectrum(1, fra_class), _paper_spectrum(2, fra_class))
     out = []
     for vehicle in vehicles:
         for fastener in ("rigid", "elastic"):
@@ -361,7 +361,7 @@ def paper_factorial(
                     track = dataclasses.replace(track, **dict(track_changes))
                 else:
                     track = name
-                for spectrum in spectra:
+                for spectrum in paper_spectra:
                     for kmh in speeds_kmh:
                         out.append(Case.from_kmh(
                             vehicle, track, kmh, (_random_spec(spectrum, seed),),
@@ -371,6 +371,17 @@ def paper_factorial(
                                     "speed_kmh": float(kmh)},
                         ))
     return out
+
+
+def _paper_spectrum(code: int, fra_class: int) -> str:
+    """The spectrum of the paper's irregularity level ``code`` (its ``Irr`` input).
+
+    The registry's spectrum with that code (:attr:`~railviz.irregularity.SpectrumInfo.code`),
+    the class ``fra_class`` of a family of several (FRA).
+    """
+    family = {info.family for info in spectra() if info.code == code}.pop()
+    levels = spectrum_families()[family]
+    return find_spectrum(family, fra_class if len(levels) > 1 else "").name
 
 
 def _random_spec(spectrum, seed):
@@ -462,7 +473,7 @@ def case_from_inputs(
     v = dict(zip(INPUT_COLUMNS, (float(x) for x in values)))
     code = check_in_range("irregularity_code", v["irregularity_code"], 0.5, 2.5)
     fra_class = check_integer("fra_class", fra_class, 1, 6)
-    spectrum = find_spectrum("sncf").name if code < 1.5 else find_spectrum("fra", fra_class).name
+    spectrum = _paper_spectrum(1 if code < 1.5 else 2, fra_class)
 
     vehicle = presets.vehicle(base_vehicle)
     running_gear = vehicle.total_mass - vehicle.car_body_mass  # bogies and wheelsets [kg]
