@@ -119,3 +119,15 @@ def test_every_help_shows_each_default_in_one_spelling():
             assert "default" in line, f"{' '.join(path)} {action.option_strings[0]}: {line!r}"
             seen += 1
     assert seen > 30  # simulate, study, sensitivity, receptance, decay-rate and app options
+
+
+def test_one_spelling_for_each_option_across_commands():
+    visible = set()
+    for _, parser in _parsers(build_parser()):
+        visible |= {o for a in parser._actions if a.help != argparse.SUPPRESS
+                    for o in a.option_strings}
+    assert "--modes" in visible and "--no-progress" in visible
+    # old spellings stay accepted as hidden aliases, never shown beside the new ones
+    for name in visible:
+        assert name.replace("--n-", "--") == name or name.replace("--n-", "--") not in visible
+    assert not visible & {"--n-modes", "--quiet", "--n-jobs", "--num-samples"}
