@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import functools
-import importlib
 import sys
 import textwrap
 import warnings
@@ -20,11 +19,15 @@ from tqdm import tqdm
 
 import railviz
 from railviz import _argtypes as argtypes
+from railviz import _receptance_cli as receptance_cli
 from railviz import irregularity as irr
 from railviz import presets
 from railviz._files import atomic_write_csv
 from railviz._validation import without_file_content
+from railviz.app import _cli as app_cli
 from railviz.parameters import SPEED, field_info
+from railviz.sensitivity import _cli as sensitivity_cli
+from railviz.studies import _cli as study_cli
 from railviz.units import kmh_to_m_s, m_s_to_kmh
 
 __all__ = ["main", "build_parser"]
@@ -271,9 +274,8 @@ def build_parser() -> argparse.ArgumentParser:
                           " (case and -/_ insensitive)")
     pre.set_defaults(func=_cmd_presets)
 
-    for module in ("railviz.studies._cli", "railviz.sensitivity._cli",
-                   "railviz._receptance_cli", "railviz.app._cli"):
-        importlib.import_module(module).register(sub)
+    for module in (study_cli, sensitivity_cli, receptance_cli, app_cli):
+        module.register(sub)
     return parser
 
 

@@ -1,8 +1,9 @@
 """The package's layers import downward only, and no import circle hides anywhere.
 
 The import graph is read from the sources with :mod:`ast` (every ``import`` statement, also
-those inside functions, ``try`` blocks and ``if TYPE_CHECKING``), so that a function-level
-import cannot hide a circle or an upward dependency. The layers, lowest first::
+those inside functions, ``try`` blocks and ``if TYPE_CHECKING``, and every
+``importlib.import_module("railviz...")`` of a literal name), so that a function-level or
+by-name import cannot hide a circle or an upward dependency. The layers, lowest first::
 
     leaves (units, parameters, validation, file writing)
       -> models (vehicle, rail, track, irregularity, presets)
@@ -79,6 +80,11 @@ def imports_of(module: str, path: Path, modules) -> set[str]:
             # ``from a import b`` loads the module a.b when there is one, else names of a
             names = [f"{source}.{alias.name}" if f"{source}.{alias.name}" in modules else source
                      for alias in node.names]
+        elif (isinstance(node, ast.Call) and node.args and isinstance(node.args[0], ast.Constant)
+              and isinstance(node.args[0].value, str)
+              and ast.unparse(node.func) in ("importlib.import_module", "import_module",
+                                             "__import__")):
+            names = [node.args[0].value]  # an import by name: seen as any other
         else:
             continue
         found.update(_known(name, modules) for name in names if name.split(".")[0] == "railviz")
@@ -182,12 +188,14 @@ def test_the_checks_find_a_planted_circle_and_an_upward_import(tmp_path):
     (pkg / "studies").mkdir(parents=True)
     (pkg / "__init__.py").write_text("")
     (pkg / "units.py").write_text("def f():\n    from railviz.studies import runner\n")
+    (pkg / "rail.py").write_text("import importlib\nimportlib.import_module('railviz.studies')\n")
     (pkg / "studies" / "__init__.py").write_text("from . import runner\n")
     (pkg / "studies" / "runner.py").write_text("import railviz.units\n")
     graph = import_graph(pkg)
     assert graph["railviz.units"] == {"railviz.studies.runner"}  # function-level, seen
     assert circles(graph) == [["railviz.studies.runner", "railviz.units"]]
     assert upward_imports(graph) == [
+        "railviz.rail (models) imports railviz.studies (studies)",  # by name
         "railviz.units (leaves) imports railviz.studies.runner (studies)"]
 
 
