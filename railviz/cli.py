@@ -13,7 +13,6 @@ import functools
 import sys
 import textwrap
 import warnings
-from pathlib import Path
 
 from tqdm import tqdm
 
