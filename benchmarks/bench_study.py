@@ -91,7 +91,7 @@ def main(argv=None) -> int:
             _line(f"dask local cluster ({args.jobs} w.)", wall, n)
         if args.cli:
             t0 = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "railviz.studies._cli", "study", "paper",
+            subprocess.run([sys.executable, "-m", "railviz.cli", "study", "paper",
                             "--out", str(tmp / "cli"), "--jobs", str(args.jobs),
                             "--no-progress"], cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
             _line("cli, new process", time.perf_counter() - t0, n)

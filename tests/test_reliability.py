@@ -41,7 +41,7 @@ from railviz.studies import (
     study_from_toml,
     study_status,
 )
-from railviz.studies._cli import main as cli_main
+from railviz.cli import main as cli_main
 from railviz.studies.folder import FolderLock
 from railviz.studies.runner import _announce, _unique
 from railviz.studies.store import CaseStore, check_key
@@ -388,7 +388,7 @@ def _long_study(path: Path, n_speeds: int, kmh: float, length: float = 30.0) -> 
 
 def _start(toml, out, *extra):
     return subprocess.Popen(
-        [sys.executable, "-m", "railviz.studies._cli", "study", "run", str(toml), "--out",
+        [sys.executable, "-m", "railviz.cli", "study", "run", str(toml), "--out",
          str(out), *extra], cwd=ROOT, env=env(), stdout=subprocess.PIPE,
         stderr=subprocess.PIPE, text=True)
 
@@ -420,6 +420,7 @@ def _gone(procs, timeout=10.0):
 _BLOCKING_CLI = """
 import functools, os, sys, time
 from pathlib import Path
+from railviz import cli
 from railviz.studies import _cli, runner
 
 def wait_for_ever(case):
@@ -428,7 +429,7 @@ def wait_for_ever(case):
         time.sleep(1.0)
 
 _cli.run_study = functools.partial(runner.run_study, evaluate=wait_for_ever)
-sys.exit(_cli.main(sys.argv[1:]))
+sys.exit(cli.main(sys.argv[1:]))
 """
 
 

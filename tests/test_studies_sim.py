@@ -26,7 +26,8 @@ from railviz.studies import (
     run_cases,
     run_study,
 )
-from railviz.studies._cli import main as cli_main, register
+from railviz.cli import main as cli_main
+from railviz.studies._cli import register
 
 
 
@@ -124,11 +125,6 @@ def test_cli_run_status_and_errors(tmp_path, capsys):
 
     assert cli_main(["study", "status", str(tmp_path / "o")]) == 0
     assert "4 done, 0 failed, 0 left" in capsys.readouterr().out
-    from railviz.cli import main as railviz_main  # the `railviz` command registers `study`
-
-    assert railviz_main(["study", "status", str(tmp_path / "o")]) == 0
-    assert "4 done, 0 failed, 0 left" in capsys.readouterr().out
-
     # rerun: nothing computed
     assert cli_main(["study", "resume", str(tmp_path / "o"), "--jobs", "1",
                      "--no-progress"]) == 0

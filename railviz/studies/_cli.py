@@ -27,7 +27,7 @@ from railviz.studies.runner import StudyInterrupted, run_study
 from railviz.studies.store import CaseStore
 from railviz.studies.studyfile import load_study
 
-__all__ = ["register", "main"]
+__all__ = ["register"]
 
 
 def _add_backend(g, with_help: bool = True) -> None:
@@ -202,17 +202,3 @@ def _cmd_status(args) -> int:
     except (OSError, ValueError, FolderBusyError) as exc:
         return _err(exc)
     return 0
-
-
-def main(argv=None) -> int:
-    """Stand-alone entry point: ``python -m railviz.studies._cli study ...``."""
-    parser = argparse.ArgumentParser(prog="railviz")
-    sub = parser.add_subparsers(dest="command")
-    sub.required = True
-    register(sub)
-    args = parser.parse_args(argv)
-    return args.func(args)
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
