@@ -43,6 +43,7 @@ __all__ = [
     "get",
     "describe",
     "derived",
+    "table_4_levels",
     "UNITS",
 ]
 
@@ -244,6 +245,28 @@ UIC60_RIGID_CLAY = _uic60("rigid", "clay")
 UIC60_ELASTIC_SAND = _uic60("elastic", "sand")
 #: UIC60 track of Table 4, elastic fastener, on clay.
 UIC60_ELASTIC_CLAY = _uic60("elastic", "clay")
+
+#: The Table 4 levels of each UIC60 track preset: name -> (fastener, ground).
+_TABLE_4_LEVELS = {f"uic60-{fastener}-{ground}": (fastener, ground)
+                   for fastener in _TABLE_4_FASTENERS for ground in _TABLE_4_GROUNDS}
+
+
+def table_4_levels(name: str) -> dict[str, str]:
+    """The fastener and ground of a Table 4 track, by its name.
+
+    Parameters
+    ----------
+    name : str
+        Track name, e.g. ``"uic60-elastic-clay"`` (a preset's, also after ``replace``).
+
+    Returns
+    -------
+    dict
+        ``{"fastener": "elastic", "ground": "clay"}``; empty for any other track.
+    """
+    levels = _TABLE_4_LEVELS.get(name)
+    return {} if levels is None else {"fastener": levels[0], "ground": levels[1]}
+
 
 _VEHICLES = {v.name: v for v in (ALN688, C62A, ETR500)}
 _TRACKS = {

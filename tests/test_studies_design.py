@@ -379,3 +379,17 @@ def test_table_schema_declares_every_output_of_a_result():
         unit = schema.unit(name)
         assert name.endswith({"m": "_m", "N": "_N", "m/s^2": "_m_s2"}[unit]), (name, unit)
     assert schema.symbol("rail_pad_stiffness_N_m") == "Kp" and schema.symbol("x") == "x"
+
+
+def test_fastener_and_ground_labels_come_from_table_4():
+    changed = presets.track("uic60-elastic-clay").replace(length=24.0)  # keeps the name
+    labels = Case("C62A", changed, 20.0).factor_labels()
+    assert (labels["fastener"], labels["ground"]) == ("elastic", "clay")
+    other = Case("ALn688", "alcamo-marsala", 20.0).factor_labels()
+    assert (other["fastener"], other["ground"]) == ("", "")
+    # each Table 4 level is the preset's values, not only its name
+    for name in ("uic60-rigid-sand", "uic60-elastic-clay"):
+        levels, track = presets.table_4_levels(name), presets.track(name)
+        stiffer = presets.track(f"uic60-rigid-{levels['ground']}")
+        assert (track.rail_pad_stiffness == stiffer.rail_pad_stiffness) == (
+            levels["fastener"] == "rigid")

@@ -18,7 +18,6 @@ import dataclasses
 import hashlib
 import json
 import math
-import re
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
@@ -55,7 +54,6 @@ __all__ = [
 NO_SEED = -1
 
 _HASH_SCHEMA = 1
-_TRACK_LABELS = re.compile(r"-(rigid|elastic)-(sand|clay)$")
 
 
 # --------------------------------------------------------------------------------------------
@@ -425,7 +423,7 @@ class Case:
         """Factor columns for the study table (defaults derived, then the given labels)."""
         vehicle = self.vehicle if isinstance(self.vehicle, str) else self.vehicle.name
         track = self.track if isinstance(self.track, str) else self.track.name
-        m = _TRACK_LABELS.search(track)
+        levels = presets.table_4_levels(track)
         if self.irregularity:
             irr = "+".join(part.label for part in self.irregularity)
         else:
@@ -433,8 +431,8 @@ class Case:
         out = {
             "vehicle": vehicle,
             "track": track,
-            "fastener": m.group(1) if m else "",
-            "ground": m.group(2) if m else "",
+            "fastener": levels.get("fastener", ""),
+            "ground": levels.get("ground", ""),
             "irregularity": irr,
             "speed_kmh": round(m_s_to_kmh(self.speed), 9),
         }
