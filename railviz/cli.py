@@ -81,6 +81,22 @@ def _observe_list(text):
     return values
 
 
+#: The simulate() parameters an error may name, as the options that set them.
+_OPTION_OF = {"start": "--start", "stop": "--stop", "end_distance": "--end-distance",
+              "observe": "--observe", "dt": "--dt", "filter_cutoff": "--filter",
+              "spacing": "--spacing", "n_modes": "--modes", "spectrum": "--irregularity"}
+
+
+def _in_option_words(message: str) -> str:
+    """An error of ``simulate`` that names a parameter, naming the option instead.
+
+    ``spacing[0] must be ...`` becomes ``--spacing must be ...``: each option sets one value.
+    """
+    head, sep, rest = message.partition(" ")
+    name = head.partition("[")[0]
+    return f"{_OPTION_OF[name]}{sep}{rest}" if name in _OPTION_OF else message
+
+
 def _filter_option(value):
     """``--filter``: none given -> the run's default ("auto"), 0 -> unfiltered, else [Hz]."""
     if value is None:
@@ -88,7 +104,8 @@ def _filter_option(value):
     return None if value <= 0 else value
 
 
-def _cmd_simulate(args) -> int:
+def _run_simulation(args):
+    """The run the options ask for: (result, note on a lengthened section)."""
     _SPEED_KMH.check(args.speed_kmh)
     vehicle = presets.vehicle(args.vehicle)
     track = presets.track(args.track)
@@ -105,13 +122,20 @@ def _cmd_simulate(args) -> int:
             fitted = (f" (lengthened from {track.length:g} to {longer.length:g} m for every "
                       "wheel to pass the observation points)")
         track = longer
-    irregularity = _irregularity_from_args(args)
     result = railviz.simulate(
-        train, track, kmh_to_m_s(args.speed_kmh), irregularity, dt=args.dt, n_modes=args.modes,
-        initial=args.initial, filter_cutoff=_filter_option(args.filter),
+        train, track, kmh_to_m_s(args.speed_kmh), _irregularity_from_args(args), dt=args.dt,
+        n_modes=args.modes, initial=args.initial, filter_cutoff=_filter_option(args.filter),
         progress=not args.quiet, observe=observe, start=args.start, stop=args.stop,
         end_distance=args.end_distance,
     )
+    return result, fitted
+
+
+def _cmd_simulate(args) -> int:
+    try:
+        result, fitted = _run_simulation(args)
+    except ValueError as exc:
+        raise CliError(_in_option_words(str(exc))) from None
     if args.out:
         atomic_write_csv(args.out, result.to_dataframe())
     print(f"railviz {railviz.__version__}: {result.description['vehicle']} on "
@@ -125,7 +149,7 @@ def _cmd_simulate(args) -> int:
         else:
             text = str(value)
         print(f"  {name:<28s} {text} {unit if unit != '-' else ''}".rstrip())
-    if len(result.points) > 1 or observe is not None:
+    if len(result.points) > 1 or args.observe is not None:
         for p in result.points:
             m = result.maxima(position=p.position)
             print(f"  at {p.position:g} m (sleeper {p.sleeper} at {p.sleeper_position:g} m): "

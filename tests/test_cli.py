@@ -44,9 +44,14 @@ def test_defects_and_profile_and_train(tmp_path, capsys):
     [
         (["--speed-kmh", "-10"], "--speed-kmh must be in (0, 720] [km/h], got -10.0"),
         (["--vehicle", "TGV"], "vehicle must be one of"),
-        (["--irregularity", "fra9"], "fra9"),
-        (["--dt", "0.01"], "dt must be in"),
+        (["--irregularity", "fra9"], "--irregularity must be one of"),
+        (["--dt", "0.01"], "--dt must be in"),
         (["--dip", "depth=0.001,length=0.5"], "position"),
+        # the simulation's checks, in the words of the options the user typed
+        (["--end-distance", "99"], "--end-distance must be in [0, 32.175] [m], got 99.0"),
+        (["--start", "nan"], "--start must be finite [m], got nan"),
+        (["--vehicles", "2", "--spacing", "1"], "--spacing must be > 18.4 m"),
+        (["--observe", "1e9"], "--observe must hold positions in (0, 64.35) m"),
     ],
 )
 def test_bad_input_one_line_status_2_no_file(tmp_path, argv, fragment):
