@@ -369,7 +369,7 @@ class _Dask(_Backend):
         if self._cluster is not None:
             try:
                 self._cluster.close(timeout=2 if interrupted else 10)
-            except Exception:
+            except Exception:  # a cluster that is already down is closed enough
                 pass
         self._client = self._cluster = None
 
