@@ -8,6 +8,7 @@ import json
 import os
 import subprocess
 import sys
+import warnings
 
 import cloudpickle
 import dask
@@ -290,24 +291,27 @@ def test_lost_dask_worker_keeps_the_others(tmp_path):
 
 def warning_evaluate(case):
     """The stand-in, warning twice per case the same way (as a simulation may)."""
-    import warnings
-
     for _ in range(2):
         warnings.warn(f"a warning of every case\n  on two lines (speed > {4.0} m/s)",
-                      UserWarning, stacklevel=2)
+                      RailvizWarning, stacklevel=2)
+    warnings.warn("another library's warning", DeprecationWarning, stacklevel=2)
     return fake_evaluate(case)
 
 
 @pytest.mark.parametrize("jobs", [1, 2])
 def test_a_cases_warnings_travel_in_its_record_and_show_once(tmp_path, jobs):
     study = make_study(4)
-    with pytest.warns(RailvizWarning) as shown:
+    with warnings.catch_warnings(record=True) as shown:
+        warnings.simplefilter("always")
         run = run_study(study, tmp_path, n_jobs=jobs, progress=False, evaluate=warning_evaluate)
     assert run.computed == 4 and run.failed == 0
     message = "a warning of every case on two lines (speed > 4.0 m/s)"
     records = CaseStore(tmp_path).read_all()
     assert [rec["warnings"] for rec in records.values()] == [[message]] * 4
-    assert [str(w.message) for w in shown] == [message]  # once for the run, not per case
+    ours = [str(w.message) for w in shown if issubclass(w.category, RailvizWarning)]
+    assert ours == [message]  # once for the run, not per case
+    if jobs == 1:  # in this process another library's warning is raised as it was
+        assert any(w.category is DeprecationWarning for w in shown)
 
 
 def test_study_command_prints_a_cases_warning_once_on_one_line(tmp_path):

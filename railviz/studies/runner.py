@@ -117,6 +117,32 @@ def _plain(value):
     return value
 
 
+# Where warnings of other libraries raised inside a case are shown once per place and process,
+# as Python's default filter would show them.
+_OTHER_WARNINGS: dict = {}
+
+
+def _evaluate_keeping_warnings(evaluate, case, record) -> dict:
+    """``evaluate(case)``; railviz's warnings go into ``record["warnings"]``.
+
+    A case's warnings travel in its record so that every backend reports them alike (a worker
+    process would print them with their source lines, once per case); the run shows each
+    distinct one once. Other libraries' warnings are raised again, as they would have been.
+    """
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        raw = dict(evaluate(case))
+    ours = [w for w in caught if issubclass(w.category, RailvizWarning)]
+    for w in caught:
+        if not issubclass(w.category, RailvizWarning):
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno,
+                                   registry=_OTHER_WARNINGS)
+    messages = list(dict.fromkeys(" ".join(str(w.message).split()) for w in ours))
+    if messages:
+        record["warnings"] = messages
+    return raw
+
+
 def run_task(task: Task, evaluate: Evaluate | None = None) -> dict:
     """Compute one task and return its record (never raises for a failing case).
 
@@ -130,14 +156,7 @@ def run_task(task: Task, evaluate: Evaluate | None = None) -> dict:
     record = {"key": task.key, "case_id": task.case_id, "sample": task.sample, "seed": task.seed,
               "railviz_version": railviz_version(), "host": _host()}
     try:
-        # A case's warnings travel in its record, so that every backend reports them alike:
-        # a worker process would print them with their source lines, once per case.
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            raw = dict(evaluate(task.case))
-        messages = list(dict.fromkeys(" ".join(str(w.message).split()) for w in caught))
-        if messages:
-            record["warnings"] = messages
+        raw = _evaluate_keeping_warnings(evaluate, task.case, record)
         report = raw.pop("report", None)
         outputs = {}
         for name in OUTPUT_COLUMNS:
