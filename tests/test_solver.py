@@ -347,7 +347,7 @@ def test_cli_observation_points_and_window(tmp_path, capsys):
     (["--observe", "ten"], "--observe must be positions in metres separated by commas"),
     (["--observe", "3"], "observe position 3 m is never reached by wheel 0"),
     (["--start", "40", "--stop", "30"], "stop must be > start"),
-    (["--end-distance", "40"], r"end_distance must be in \[0, 32.175\]"),
+    (["--end-distance", "40"], r"--end-distance must be in \[0, 32.175\]"),
 ])
 def test_cli_refuses_bad_observation_arguments(argv, message, capsys):
     import re
