@@ -326,6 +326,8 @@ def test_view_runs_pins_and_compares(view):
     view.pin()
     view.controls.speed_kmh = 120.0
     assert [p.settings["speed_kmh"] for p in view.pins] == [90.0]
+    assert view._table.object is None  # noqa: SLF001 - not filled before its tab is built
+    view.compare_panel()
     table = view._table.object  # noqa: SLF001
     assert list(table["run"]) == ["now", "pin 1"] and "120 km/h" in table["settings"][0]
     for speed in (100.0, 110.0, 130.0, 140.0):

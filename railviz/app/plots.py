@@ -228,20 +228,62 @@ class Style:
 
 
 def _columns(fig: FigureData, s: Series) -> dict:
-    return {fig.xdim.name: np.asarray(s.x, dtype=float), "y": np.asarray(s.y, dtype=float)}
+    # Single precision is far finer than a pixel and halves what goes to the browser.
+    return {fig.xdim.name: np.asarray(s.x, dtype=np.float32), "y": np.asarray(s.y, dtype=np.float32)}
+
+
+def _nice_step(span: float) -> float:
+    """The 1-2-5 number nearest above ``span / 10``: the rounding unit of an axis's ends."""
+    raw = span / 10.0
+    decade = 10.0 ** np.floor(np.log10(raw))
+    return float(decade * next(m for m in (1.0, 2.0, 5.0, 10.0) if m * decade >= raw * (1 - 1e-12)))
+
+
+def axis_bounds(values, log: bool = False, pad: float = 0.04) -> tuple[float, float]:
+    """Ends of an axis that shows every finite value of ``values``.
+
+    Linear: the values' range widened by ``pad`` of it on each side and rounded outwards to a
+    1-2-5 step of about a tenth of the range, so that the next run's axis (and its tick
+    labels) usually stays the same. Logarithmic: whole decades around the positive values.
+    """
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v) & (v > 0)] if log else v[np.isfinite(v)]
+    if v.size == 0:
+        return (1.0, 10.0) if log else (0.0, 1.0)
+    lo, hi = float(v.min()), float(v.max())
+    if log:
+        return float(10.0 ** np.floor(np.log10(lo))), float(10.0 ** np.ceil(np.log10(hi) - 1e-12))
+    span = hi - lo
+    if span <= 1e-12 * max(abs(lo), abs(hi), 1e-300):
+        span = abs(hi) or 1.0  # a flat line sits mid-axis
+        lo, hi = lo - span / 2, hi + span / 2
+    lo, hi = lo - pad * span, hi + pad * span
+    step = _nice_step(hi - lo)
+    # printed to 12 digits: whole multiples of the step, without binary round-off
+    return float(f"{np.floor(lo / step) * step:.12g}"), float(f"{np.ceil(hi / step) * step:.12g}")
+
+
+def _data_bounds(fig: FigureData) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(x ends, y ends) of a figure: x exactly the data's, y rounded (:func:`axis_bounds`)."""
+    xs = [np.asarray(s.x, dtype=float) for s in fig.series]
+    ys = [np.asarray(s.y, dtype=float) for s in fig.series] + [np.array([v for v, _ in fig.hlines])]
+    x = np.concatenate(xs) if xs else np.array([])
+    x = x[np.isfinite(x) & (x > 0)] if fig.log else x[np.isfinite(x)]
+    x_ends = (float(x.min()), float(x.max())) if x.size and x.max() > x.min() else axis_bounds(x, fig.log)
+    return x_ends, axis_bounds(np.concatenate(ys), fig.log)
 
 
 def _figure(name: str, fig: FigureData, style: Style, x_range):
     """One Bokeh figure with a data source per series; returns (figure, sources, spans)."""
-    from bokeh.models import ColumnDataSource, HoverTool, Legend, Span
+    from bokeh.models import ColumnDataSource, HoverTool, Legend, Range1d, Span
     from bokeh.plotting import figure
 
     ydim = VALUES[name]
-    kw = {"x_range": x_range} if x_range is not None else {}
     p = figure(title=TITLES[name], height=style.height, sizing_mode="stretch_width", min_width=320,
                x_axis_label=f"{fig.xdim.label} [{fig.xdim.unit}]", y_axis_label=f"{ydim.label} [{ydim.unit}]",
                x_axis_type="log" if fig.log else "linear", y_axis_type="log" if fig.log else "linear",
-               tools="pan,wheel_zoom,box_zoom,reset", toolbar_location="above", **kw)
+               x_range=x_range, y_range=Range1d(0.0, 1.0),
+               tools="pan,wheel_zoom,box_zoom,reset", toolbar_location="above")
     sources, renderers, items = [], [], []
     for s in fig.series:
         source = ColumnDataSource(_columns(fig, s))
@@ -276,10 +318,14 @@ class FigureSet:
 
     A figure whose series are the same as on display (same names, same style) gets the new
     data in its data sources (``ColumnDataSource.data``), so the browser keeps it and redraws
-    only the lines; the axes follow the data (``DataRange1d``). Only a figure whose series
-    changed (another number of wheels, a pinned run, the x-axis) or whose style changed is
-    built anew, its pane's object replaced. The time histories share one x-axis range:
-    zooming one zooms all.
+    only the lines. Only a figure whose series changed (another number of wheels, a pinned
+    run, the x-axis) or whose style changed is built anew, its pane's object replaced. The
+    time histories share one x-axis range: zooming one zooms all.
+
+    The axes' ranges are set here from the data (:func:`axis_bounds`), not computed in the
+    browser: the browser then sends no ranges back after each run, and rounded ends keep the
+    tick labels, so the browser need not lay a figure out again. A range the visitor zoomed or
+    panned is left as it is (its reset tool returns to the newest run's ends).
     """
 
     def __init__(self, pane_factory):
@@ -287,8 +333,11 @@ class FigureSet:
         self._sources: dict = {}
         self._spans: dict = {}
         self._signatures: dict = {}
+        self._figures: dict = {}
+        self._ends: dict = {}  # id(range) -> the ends last set from the data
         self._style = None
         self._shared = None
+        self._shared_axis = None
         self.rebuilds = 0  # figures built anew (in-place updates do not count)
 
     def fits(self, data: dict[str, FigureData], style: Style) -> bool:
@@ -298,33 +347,59 @@ class FigureSet:
     def _fits(self, name: str, fig: FigureData) -> bool:
         return name in self._sources and self._signatures.get(name) == fig.signature()
 
+    def _set_range(self, rng, ends: tuple[float, float], fresh: bool = False) -> None:
+        """Move ``rng`` to ``ends`` unless the visitor zoomed or panned it since it was set."""
+        zoomed = not fresh and (rng.start, rng.end) != self._ends.get(id(rng), (rng.start, rng.end))
+        changes = {"reset_start": ends[0], "reset_end": ends[1]}
+        if not zoomed:
+            changes.update(start=ends[0], end=ends[1])
+        rng.update(**{k: v for k, v in changes.items() if getattr(rng, k) != v})
+        self._ends[id(rng)] = ends
+
     def show(self, data: dict[str, FigureData], style: Style) -> bool:
         """Show ``data``; True if it all went in place into the data sources, False if any
         figure was built anew."""
-        from bokeh.models import DataRange1d
+        from bokeh.models import Range1d
 
         if style != self._style:
             self._sources.clear()
             self._style = style
         time_axis = {data[name].xdim for name in PLOT_NAMES} & {TIME, FRONT}
-        if self._shared is None or self._shared_axis != time_axis:
-            self._shared, self._shared_axis = DataRange1d(), time_axis
+        fresh_shared = self._shared is None or self._shared_axis != time_axis
+        if fresh_shared:
+            self._shared, self._shared_axis = Range1d(0.0, 1.0), time_axis
             self._sources.clear()  # every time history joins the new shared range
         in_place = True
+        shared_x = []
         for name in PLOT_NAMES:
             fig = data[name]
+            x_ends, y_ends = _data_bounds(fig)
+            linked = fig.xdim in (TIME, FRONT)
+            if linked:
+                shared_x.append(x_ends)
             if self._fits(name, fig):
                 for source, s in zip(self._sources[name], fig.series):
                     source.data = _columns(fig, s)
                 for span, (value, _) in zip(self._spans[name], fig.hlines):
                     span.location = value
+                p = self._figures[name]
+                self._set_range(p.y_range, y_ends)
+                if not linked:
+                    self._set_range(p.x_range, x_ends)
                 continue
             in_place = False
             self.rebuilds += 1
-            linked = self._shared if fig.xdim in (TIME, FRONT) else None
-            p, self._sources[name], self._spans[name] = _figure(name, fig, style, linked)
+            p, self._sources[name], self._spans[name] = _figure(name, fig, style,
+                                                                self._shared if linked else Range1d(0.0, 1.0))
+            self._set_range(p.y_range, y_ends, fresh=True)
+            if not linked:
+                self._set_range(p.x_range, x_ends, fresh=True)
+            self._figures[name] = p
             self._signatures[name] = fig.signature()
             self.panes[name].object = p
+        if shared_x:
+            ends = (min(e[0] for e in shared_x), max(e[1] for e in shared_x))
+            self._set_range(self._shared, ends, fresh=fresh_shared)
         return in_place
 
 

@@ -102,6 +102,10 @@ def create_app(pool: RunPool | None = None, study_root=None):
     template = pn.template.BootstrapTemplate(
         title=TITLE, sidebar=[view.controls_panel()], main=[tabs], sidebar_width=360,
         header_background="#1f5f8b",
+        # The page's own status line says when it computes; the template's indicator would
+        # change its CSS classes at every server callback, and each such change lays out
+        # the whole page again in the browser.
+        busy_indicator=None,
     )
     # The default case (and any case run before) is in the pool's cache: the page is sent with
     # its plots. Otherwise the run starts when the page has loaded.

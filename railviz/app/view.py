@@ -20,6 +20,7 @@ from functools import partial
 import pandas as pd
 import panel as pn
 import param
+from bokeh.document.events import ModelChangedEvent
 
 from railviz.app import export, worker
 from railviz.app.plots import MAX_PINS, X_AXES, FigureSet, Style, figure_data, png_of
@@ -30,7 +31,7 @@ from railviz.app.state import (
 )
 from railviz.app.receptance import ReceptanceView
 from railviz.app.sweep import SweepView
-from railviz.app.widgets import PRIMARY, Field, button
+from railviz.app.widgets import PRIMARY, Field, button, slider_parameter
 
 __all__ = ["SimulationView", "LocalPool", "summary_html"]
 
@@ -115,6 +116,10 @@ class _Fields(dict):
             field.set_large(large)
 
 
+#: Shown before the status while a computation is in progress.
+BUSY_MARK = ("<span class='rv-busy' title='computing' style='display:inline-block;width:0.7em;height:0.7em;"
+             "border-radius:50%;background:#e8a317;margin-right:0.45em'></span>")
+
 #: Larger fonts of the sidebar in presentation mode: Bokeh's widgets read --bokeh-font-size.
 PRESENTATION_CSS = ":host { --bokeh-font-size: 16px; font-size: 16px; }"
 
@@ -155,12 +160,15 @@ class SimulationView(pn.viewable.Viewer):
         self._lock = threading.Lock()
         self._doc = pn.state.curdoc if (pn.state.curdoc and pn.state.curdoc.session_context) else None
         self._data = None
+        self._table_shown = False  # the pins table is filled once its tab is built
         self.figures = FigureSet(lambda name: pn.pane.Bokeh(
             None, sizing_mode="stretch_width", min_width=360, css_classes=["rv-plot", f"rv-plot-{name}"],
             styles={"flex": "1 1 560px"}))
         self.sweep = SweepView(self.controls, pool, self.session, self.schedule)
         self.receptance = ReceptanceView(self.controls, pool, self.session, self.schedule)
         self.controls.param.watch(self._on_controls, SIMULATION_PARAMETERS)
+        if self._doc is not None:
+            self._doc.on_change(self._on_document_change)
         self.param.watch(self._redraw, ["x_axis", "presentation", "legends", "pins"])
         self._build_widgets()
 
@@ -174,6 +182,19 @@ class SimulationView(pn.viewable.Viewer):
             self._doc.add_next_tick_callback(partial(fn, *args))
         except Exception:  # noqa: BLE001 - the session was closed meanwhile
             pass
+
+    def _on_document_change(self, event) -> None:
+        """A slider let go (or stepped by a key) in the browser: take its value at once.
+
+        Panel hands a widget's new value to Python some 50 ms after the browser sent it (to
+        merge quick successive changes); the document has it at once. The same value arriving
+        later through the widget then changes nothing.
+        """
+        if not isinstance(event, ModelChangedEvent) or event.attr != "value_throttled":
+            return
+        name = slider_parameter(getattr(event.model, "css_classes", None))
+        if name is not None and name in self._fields and event.new is not None:
+            self.schedule(self._fields[name].submit, event.new)
 
     # -- computation -----------------------------------------------------------------------------
     def _on_controls(self, *events):
@@ -189,8 +210,7 @@ class SimulationView(pn.viewable.Viewer):
             self._generation += 1
             generation = self._generation
         settings = self.controls.settings()
-        self.busy = True
-        self.status = "Computing…"
+        self.param.update(busy=True, status="Computing…")  # one redraw of the status line
         state = self.pool.submit(self.session, "run", settings, partial(self._delivered, generation))
         if state == "cached":
             self._cached_generation = generation
@@ -226,7 +246,7 @@ class SimulationView(pn.viewable.Viewer):
                 self._data = data
                 self.figures.show(data, self.style)
                 self._summary.object = summary_html(outcome)
-                self._table.object = pins_table([outcome, *self.pins])
+                self._update_table()
                 for download in self._downloads:
                     download.disabled = False
                 self._csv_download.filename = export.file_stem(outcome.settings) + ".csv"
@@ -237,17 +257,17 @@ class SimulationView(pn.viewable.Viewer):
                 self.error = ""
                 solver = outcome.result.report.wall_time
                 drawing = f"drawing {time.perf_counter() - start:.2f} s on the server"
-                self.status = (f"Shown from the server's finished runs; {drawing}." if generation == self._cached_generation
-                               else f"Updated: solver {solver:.2f} s, {drawing}.")
+                status = (f"Shown from the server's finished runs; {drawing}." if generation == self._cached_generation
+                          else f"Updated: solver {solver:.2f} s, {drawing}.")
             else:
                 self.error = outcome.error or "Unknown error"
-                self.status = ("Last change failed; the plots show the last valid run." if self.shown
-                               else "No valid run yet.")
+                status = ("Last change failed; the plots show the last valid run." if self.shown
+                          else "No valid run yet.")
             self._error.object = html.escape(self.error)
             self._error.visible = bool(self.error)
             self._dt_note.object = self._dt_text()
             self.runs += 1
-            self.busy = False
+            self.param.update(status=status, busy=False)  # one redraw of the status line
 
     @property
     def style(self) -> Style:
@@ -259,7 +279,7 @@ class SimulationView(pn.viewable.Viewer):
         self._data = figure_data(self.shown, self.pins, X_AXES[self.x_axis])
         with pn.io.hold(self._doc, freeze=not self.figures.fits(self._data, self.style)):
             self.figures.show(self._data, self.style)
-            self._table.object = pins_table([self.shown, *self.pins])
+            self._update_table()
             self._pin_note.object = self._pins_text()
 
     # -- pins and scenarios ----------------------------------------------------------------------
@@ -273,6 +293,11 @@ class SimulationView(pn.viewable.Viewer):
     def clear_pins(self):
         """Remove every pinned run."""
         self.pins = []
+
+    def _update_table(self) -> None:
+        # Only once the tab that shows it is built: a table nobody sees costs each run.
+        if self._table_shown and self.shown is not None:
+            self._table.object = pins_table([self.shown, *self.pins])
 
     def _pins_text(self) -> str:
         if not self.pins:
@@ -360,8 +385,6 @@ class SimulationView(pn.viewable.Viewer):
                                          sizing_mode="stretch_width")
         self._status = pn.pane.HTML("", css_classes=["rv-status"], sizing_mode="stretch_width",
                                     styles={"font-size": "0.85em"})
-        self._spinner = pn.indicators.LoadingSpinner(value=False, size=24, width=24, height=24,
-                                                     css_classes=["rv-spinner"])
         self._csv_download = pn.widgets.FileDownload(callback=self._csv, filename="railviz_result.csv",
                                                      label="Results (CSV)", **PRIMARY, disabled=True,
                                                      css_classes=["rv-download"])
@@ -386,9 +409,12 @@ class SimulationView(pn.viewable.Viewer):
 
     @param.depends("busy", "status", watch=True)
     def _show_busy(self):
-        self._spinner.value = self.busy
+        # The busy mark is text in the status pane, not a spinner widget: a change of a
+        # widget's CSS classes makes the browser lay out the whole page again (every figure),
+        # a change of a pane's text does not; and a still mark costs no redrawing meanwhile.
+        mark = BUSY_MARK if self.busy else ""
         self._status.object = (f"<div class='rv-status-text' data-busy='{int(self.busy)}'>"
-                               f"{html.escape(self.status)}</div>")
+                               f"{mark}{html.escape(self.status)}</div>")
 
     def _group(self, names, shown=True, **kw):
         """A column of fields, built the first time it is shown."""
@@ -442,7 +468,7 @@ class SimulationView(pn.viewable.Viewer):
         c.param.watch(visibility, ["defect", "spectrum", "roughness", "corrugation"])
         budget = getattr(self.pool, "budget", DEFAULT_BUDGET)
         self._sidebar = pn.Column(
-            pn.Row(self._spinner, self._status, sizing_mode="stretch_width"),
+            self._status,
             pn.widgets.Select.from_param(self.param.scenario, sizing_mode="stretch_width", css_classes=["rv-scenario"]),
             "#### Vehicle and track",
             f["vehicle"], f["n_vehicles"], f["track"], f["speed_kmh"],
@@ -503,6 +529,8 @@ class SimulationView(pn.viewable.Viewer):
 
     def compare_panel(self):
         """Pinned runs (table of key numbers) and the sweep."""
+        self._table_shown = True
+        self._update_table()
         return pn.Column(
             "### Pinned runs",
             self._pin_note, pn.Row(*self._pin_buttons()), self._table,

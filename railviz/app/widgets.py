@@ -13,7 +13,7 @@ import html
 import panel as pn
 import param
 
-__all__ = ["Field", "button", "PRIMARY"]
+__all__ = ["Field", "button", "PRIMARY", "SLIDER_CLASS", "slider_parameter"]
 
 # Panel 1.9 renamed Button.button_type to color and name to label; support both.
 _NEW_BUTTONS = "color" in pn.widgets.Button.param and "label" in pn.widgets.Button.param
@@ -31,6 +31,15 @@ def button(text: str, primary: bool = False, **kw) -> pn.widgets.Button:
 _WRAP_TITLE = ".bk-slider-title { white-space: normal; overflow-wrap: anywhere; }"
 #: Form controls do not inherit the page's font size: in large mode each widget is told.
 LARGE_INPUT_CSS = "input, select, .bk-input { font-size: 16px; }"
+
+
+#: CSS class of a field's slider, followed by the parameter's name (see :func:`slider_parameter`).
+SLIDER_CLASS = "rv-slider-"
+
+
+def slider_parameter(css_classes) -> str | None:
+    """The parameter whose slider carries ``css_classes`` (a Bokeh model's), or None."""
+    return next((c[len(SLIDER_CLASS):] for c in css_classes or () if c.startswith(SLIDER_CLASS)), None)
 
 
 def _label_kw(text: str) -> dict:
@@ -69,7 +78,7 @@ class Field(pn.viewable.Viewer):
                 kind = pn.widgets.IntSlider if integer else pn.widgets.FloatSlider
                 self.slider = kind(value=value, start=min(low, value), end=max(high, value), step=step,
                                    show_value=False, sizing_mode="stretch_width", margin=(5, 4, 5, 10),
-                                   stylesheets=[_WRAP_TITLE],
+                                   stylesheets=[_WRAP_TITLE], css_classes=[SLIDER_CLASS + name],
                                    **_label_kw(p.label))
                 self.widget = box(value=value, width=88, step=step, margin=(5, 4, 5, 4), align="end")
                 self.slider.param.watch(self._typed, "value")
@@ -88,9 +97,12 @@ class Field(pn.viewable.Viewer):
         self.widget.stylesheets = [LARGE_INPUT_CSS] if large else []
 
     def _typed(self, event):
-        if self._syncing:
-            return
-        problem = self._controls.try_set(self.name_, event.new)
+        if not self._syncing:
+            self.submit(event.new)
+
+    def submit(self, value) -> None:
+        """Take ``value`` as typed or slid: set the control, or refuse it next to the field."""
+        problem = self._controls.try_set(self.name_, value)
         if problem:
             self._show_message(f"<span class='rv-field-message' style='color:#b00020'>{html.escape(problem)}</span>")
             self._set_widget(getattr(self._controls, self.name_))  # back to the value in force
