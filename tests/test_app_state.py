@@ -18,8 +18,9 @@ from railviz import irregularity as rv_irregularity
 from railviz import presets, studies
 from railviz.app import export, plots, state
 from railviz.app.scenarios import SCENARIOS
+from railviz.rail import rail_modes
 from railviz.app.state import DEFAULT_BUDGET, BudgetExceeded, RunBudget, SimulationControls, build_inputs, \
-    run_settings, summarize
+    describe_settings, run_settings, summarize
 
 
 @pytest.fixture(scope="module")
@@ -291,11 +292,26 @@ def test_png_export_has_the_figures(default_outcome):
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 50_000
 
 
+def test_the_rail_model_control_reaches_the_track():
+    c = SimulationControls()
+    assert c.rail_model == "euler" and c.build().track.rail_model == "euler"  # the paper's rail
+    assert "not one of the choices" in c.try_set("rail_model", "rigid")
+    assert c.try_set("rail_model", "timoshenko") == "" and "Timoshenko rail" in describe_settings(c.settings())
+    track = c.build().track
+    assert track.rail_model == "timoshenko" and track.n_modes == c.n_modes
+    # Shear and rotary inertia soften only the short bending waves: the longest mode keeps its
+    # frequency, the shortest (the 0.64 m waves near the pinned-pinned resonance) drops.
+    euler = rail_modes(track.replace(rail_model="euler")).angular_frequency
+    timoshenko = rail_modes(track).angular_frequency
+    assert timoshenko[0] == pytest.approx(euler[0], rel=1e-3)
+    assert np.all(timoshenko <= euler * (1 + 1e-12)) and timoshenko[-1] < 0.95 * euler[-1]
+
+
 # --- export -------------------------------------------------------------------------------------
 def test_python_script_reproduces_the_run(tmp_path):
     c = SimulationControls(speed_kmh=110.0, rail_pad_stiffness_MN_m=150.0, defect="wheel flat", flat_wheel=3,
                            roughness="iso3095", roughness_level_dB=-5.0, corrugation="isolated",
-                           corrugation_wavelength_mm=60.0, filter_Hz=800.0)
+                           corrugation_wavelength_mm=60.0, filter_Hz=800.0, rail_model="timoshenko")
     outcome = run_settings(c.settings())
     script = tmp_path / "case.py"
     script.write_text(export.python_script(c.settings()))
@@ -307,7 +323,7 @@ def test_python_script_reproduces_the_run(tmp_path):
 
 def test_study_toml_defines_the_same_case():
     c = SimulationControls(n_vehicles=2, subgrade_stiffness_MN_m=40.0, defect="dipped joint",
-                           corrugation="periodic", filter_Hz=1000.0)
+                           corrugation="periodic", filter_Hz=1000.0, rail_model="timoshenko")
     inputs = c.build()
     study = studies.study_from_toml(export.study_toml(c.settings()))
     case = study.cases[0]

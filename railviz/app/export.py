@@ -50,7 +50,9 @@ def python_script(settings: dict) -> str:
     changes = {attr: getattr(inputs.track, attr) for attr, _ in TRACK_PARAMETERS.values()
                if getattr(inputs.track, attr) != getattr(preset, attr)}
     changes["mode_count"] = int(s["n_modes"])
-    change_text = ", ".join(f"{k}={_float(v) if k != 'mode_count' else v}" for k, v in changes.items())
+    if inputs.track.rail_model != preset.rail_model:
+        changes["rail_model"] = inputs.track.rail_model
+    change_text = ", ".join(f"{k}={_float(v)}" if isinstance(v, float) else f"{k}={v!r}" for k, v in changes.items())
     lines = [
         f'"""{describe_settings(s)} (exported from the railviz dashboard)."""',
         "import railviz",

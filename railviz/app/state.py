@@ -139,9 +139,12 @@ _DEFAULTS = _preset_display_values(DEFAULT_TRACK)
 _SOFT = {name: _nice_range(attr, scale) for name, (attr, scale) in TRACK_PARAMETERS.items()}
 
 # Parameters whose change needs a new simulation.
+#: The rail models of :class:`railviz.Track` (``rail_model``), by their name in the sidebar.
+RAIL_MODELS = {"Euler–Bernoulli (the paper's)": "euler", "Timoshenko (shear, rotary inertia)": "timoshenko"}
+
 SIMULATION_PARAMETERS = [
     "vehicle", "n_vehicles", "track", "speed_kmh",
-    *TRACK_PARAMETERS,
+    *TRACK_PARAMETERS, "rail_model",
     "spectrum", "spectrum_class", "seed",
     "roughness", "roughness_level_dB", "roughness_shortest_mm",
     "corrugation", "corrugation_wavelength_mm", "corrugation_depth_um", "corrugation_length_m",
@@ -420,6 +423,11 @@ class SimulationControls(param.Parameterized):
         doc="The rail, sleeper and wheel accelerations are low-pass filtered at this frequency, as a "
             "measuring chain is; typical 500 Hz for track dynamics, 2000–5000 Hz to see the pinned–pinned "
             "resonance near 1 kHz. It must stay below half the sampling rate (5000 Hz at 100 µs).")
+    rail_model = param.Selector(
+        default="euler", objects=RAIL_MODELS, label="Rail model",
+        doc="How the rail bends: as an Euler–Bernoulli beam (the paper's), or as a Timoshenko beam, "
+            "which adds shear deformation and rotary inertia; they differ above about 500 Hz (the "
+            "pinned–pinned resonance is lower with Timoshenko).")
     initial = param.Selector(default="static", objects=["static", "rest"], label="Initial state",
                              doc="'static': start with the train resting on the deflected track; "
                                  "'rest': start undeformed, as the paper did (a start-up transient).")
@@ -543,6 +551,8 @@ def describe_settings(settings: dict) -> str:
     elif settings["defect"] == "wheel flat":
         irr += f" + flat {settings['flat_depth_mm']:g} mm on wheel {settings['flat_wheel']}"
     text = f"{train} on {settings['track']} at {settings['speed_kmh']:g} km/h, {irr}"
+    if settings.get("rail_model", "euler") != "euler":
+        text += f", {settings['rail_model'].capitalize()} rail"
     changed = [k for k, v in _preset_display_values(settings["track"]).items()
                if k in TRACK_PARAMETERS and not math.isclose(settings[k], v)]
     for k in changed:
@@ -566,7 +576,8 @@ def _train_and_track(s: dict):
     shown = _preset_display_values(s["track"])
     changes = {attr: float(s[name]) * scale for name, (attr, scale) in TRACK_PARAMETERS.items()
                if not math.isclose(float(s[name]), shown[name], rel_tol=1e-12)}  # else the exact preset
-    track = dataclasses.replace(preset, mode_count=int(s["n_modes"]), **changes)
+    track = dataclasses.replace(preset, mode_count=int(s["n_modes"]),
+                                rail_model=s.get("rail_model", preset.rail_model), **changes)
     if train.n_vehicles > 1:  # a train runs on the same build-up, lengthened (as simulate does)
         track = railviz.fit_track(track, train)  # every wheel passes mid-track
     return train, track

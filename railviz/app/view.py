@@ -434,7 +434,7 @@ class SimulationView(pn.viewable.Viewer):
         def fill(*_):  # built when first opened
             if not card.collapsed and not card.objects:
                 card.objects = [self._fields["dt_us"], self._dt_note, self._fields["n_modes"],
-                                self._fields["filter_Hz"], self._fields["initial"],
+                                self._fields["rail_model"], self._fields["filter_Hz"], self._fields["initial"],
                                 pn.pane.Markdown(budget.describe(), styles={"font-size": "0.85em"},
                                                  css_classes=["rv-budget"])]
 
