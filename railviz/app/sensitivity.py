@@ -35,7 +35,7 @@ import pandas as pd
 import panel as pn
 import param
 
-from railviz.app.widgets import button
+from railviz.app.widgets import button, param_row
 
 log = logging.getLogger("railviz.app")
 
@@ -403,11 +403,8 @@ class SensitivityView(pn.viewable.Viewer):
     def __panel__(self):
         if self._layout is None:
             rerun = pn.Card(
-                pn.Row(pn.widgets.Select.from_param(self.param.study_dir, width=300),
-                       pn.widgets.IntInput.from_param(self.param.networks, width=130),
-                       pn.widgets.IntInput.from_param(self.param.epochs_min, width=130),
-                       pn.widgets.IntInput.from_param(self.param.epochs_max, width=130),
-                       pn.widgets.IntInput.from_param(self.param.seed, width=110)),
+                param_row(self, {"study_dir": 300, "networks": 130, "epochs_min": 130, "epochs_max": 130,
+                                 "seed": 110}),
                 pn.Row(self._rerun, self._download), self._progress, self._progress_text,
                 title="Rerun the analysis", collapsed=True, sizing_mode="stretch_width",
             )

@@ -138,6 +138,13 @@ def _nice_range(attribute: str, scale: float) -> tuple[float, float]:
 _DEFAULTS = _preset_display_values(DEFAULT_TRACK)
 _SOFT = {name: _nice_range(attr, scale) for name, (attr, scale) in TRACK_PARAMETERS.items()}
 
+
+def _track_number(name: str, label: str, doc: str) -> param.Number:
+    """A fastener or ground control: the default track's value, a slider over every preset's."""
+    low = 0.0 if "damping" in name else 1e-3  # a stiffness must stay positive, a damping may be 0
+    return param.Number(default=_DEFAULTS[name], bounds=(low, 1e6 if low else 1e5), softbounds=_SOFT[name],
+                        label=label, doc=doc)
+
 # Parameters whose change needs a new simulation.
 #: The rail models of :class:`railviz.Track` (``rail_model``), by their name in the sidebar.
 RAIL_MODELS = {"Euler–Bernoulli (the paper's)": "euler", "Timoshenko (shear, rotary inertia)": "timoshenko"}
@@ -311,24 +318,20 @@ class SimulationControls(param.Parameterized):
     speed_kmh = param.Number(
         default=90.0, bounds=(1.0, m_s_to_kmh(SPEED.high)), softbounds=(10.0, 400.0), step=5.0, label="Speed [km/h]",
         doc="Running speed; typical 60–160 km/h on a regional line, up to 300 km/h high speed.")
-    rail_pad_stiffness_MN_m = param.Number(
-        default=_DEFAULTS["rail_pad_stiffness_MN_m"], bounds=(1e-3, 1e6),
-        softbounds=_SOFT["rail_pad_stiffness_MN_m"], label="Fastener stiffness [MN/m]",
-        doc="How stiff the rail pad under each rail seat is; typical 100 MN/m (elastic pad) to "
-            "1000 MN/m (rigid fastening).")
-    rail_pad_damping_kNs_m = param.Number(
-        default=_DEFAULTS["rail_pad_damping_kNs_m"], bounds=(0.0, 1e5),
-        softbounds=_SOFT["rail_pad_damping_kNs_m"], label="Fastener damping [kN·s/m]",
-        doc="How much the rail pad dissipates; typical 20–80 kN·s/m.")
-    subgrade_stiffness_MN_m = param.Number(
-        default=_DEFAULTS["subgrade_stiffness_MN_m"], bounds=(1e-3, 1e6),
-        softbounds=_SOFT["subgrade_stiffness_MN_m"], label="Ground stiffness [MN/m]",
-        doc="Stiffness of the ground under one sleeper; typical 50–100 MN/m for clay, 200–300 MN/m "
-            "for a stiff sand.")
-    subgrade_damping_kNs_m = param.Number(
-        default=_DEFAULTS["subgrade_damping_kNs_m"], bounds=(0.0, 1e5),
-        softbounds=_SOFT["subgrade_damping_kNs_m"], label="Ground damping [kN·s/m]",
-        doc="How much the ground under one sleeper dissipates; typical 30–90 kN·s/m.")
+    rail_pad_stiffness_MN_m = _track_number(
+        "rail_pad_stiffness_MN_m", "Fastener stiffness [MN/m]",
+        "How stiff the rail pad under each rail seat is; typical 100 MN/m (elastic pad) to 1000 MN/m "
+        "(rigid fastening).")
+    rail_pad_damping_kNs_m = _track_number(
+        "rail_pad_damping_kNs_m", "Fastener damping [kN·s/m]",
+        "How much the rail pad dissipates; typical 20–80 kN·s/m.")
+    subgrade_stiffness_MN_m = _track_number(
+        "subgrade_stiffness_MN_m", "Ground stiffness [MN/m]",
+        "Stiffness of the ground under one sleeper; typical 50–100 MN/m for clay, 200–300 MN/m for a "
+        "stiff sand.")
+    subgrade_damping_kNs_m = _track_number(
+        "subgrade_damping_kNs_m", "Ground damping [kN·s/m]",
+        "How much the ground under one sleeper dissipates; typical 30–90 kN·s/m.")
     # irregularity
     spectrum = param.Selector(
         default=_DEFAULT_FAMILY,
@@ -352,6 +355,8 @@ class SimulationControls(param.Parameterized):
         doc="Fine unevenness of the rail head, wavelengths from a few millimetres to 40 cm, the kind "
             "measured for rolling noise: off, or the roughness limit of the standard pass-by noise test "
             "track (a smooth, well-ground rail). It makes the rail ring at hundreds of hertz.")
+    # The number controls below look alike on purpose: each declaration is the one place that
+    # holds its control's range, slider span, step, unit and help text.
     roughness_level_dB = param.Number(
         default=0.0, bounds=(-40.0, 40.0), softbounds=(-20.0, 30.0), step=1.0,
         label="Roughness above the limit [dB]",
@@ -367,6 +372,7 @@ class SimulationControls(param.Parameterized):
         default=OFF, objects=CORRUGATION, label="Rail corrugation",
         doc="A regular wave worn into the rail head: off, along the whole track (periodic), or over a "
             "stretch of it (isolated).")
+    # (alike on purpose, as the roughness controls above: one declaration per control)
     corrugation_wavelength_mm = param.Number(
         default=50.0, bounds=(5.0, 2000.0), softbounds=(10.0, 300.0), step=1.0,
         label="Corrugation wavelength [mm]",

@@ -17,7 +17,7 @@ import param
 
 from railviz.app import worker
 from railviz.app.state import PEAKS, SimulationControls, unit_of
-from railviz.app.widgets import button
+from railviz.app.widgets import button, param_row
 
 __all__ = ["SweepView", "SWEEP_VARIABLES"]
 
@@ -172,11 +172,7 @@ class SweepView(pn.viewable.Viewer):
             "### Sweep",
             pn.pane.Markdown("Plot a peak against the speed or a stiffness: each point is one run from "
                              "the settings on display, computed in the background."),
-            pn.Row(pn.widgets.Select.from_param(self.param.variable, width=220),
-                   pn.widgets.FloatInput.from_param(self.param.start, width=110),
-                   pn.widgets.FloatInput.from_param(self.param.stop, width=110),
-                   pn.widgets.IntInput.from_param(self.param.points, width=90),
-                   pn.widgets.Select.from_param(self.param.peak, width=240)),
+            param_row(self, {"variable": 220, "start": 110, "stop": 110, "points": 90, "peak": 240}),
             pn.Row(self._run, self._stop), self._progress, self._text,
             pn.pane.HoloViews(plot, sizing_mode="stretch_width", css_classes=["rv-sweep-plot"]),
             sizing_mode="stretch_width",

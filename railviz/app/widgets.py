@@ -13,7 +13,7 @@ import html
 import panel as pn
 import param
 
-__all__ = ["Field", "button", "PRIMARY", "SLIDER_CLASS", "slider_parameter"]
+__all__ = ["Field", "button", "param_row", "PRIMARY", "SLIDER_CLASS", "slider_parameter"]
 
 # Panel 1.9 renamed Button.button_type to color and name to label; support both.
 _NEW_BUTTONS = "color" in pn.widgets.Button.param and "label" in pn.widgets.Button.param
@@ -25,6 +25,18 @@ def button(text: str, primary: bool = False, **kw) -> pn.widgets.Button:
     kw.update(PRIMARY if primary else {})
     kw["label" if _NEW_BUTTONS else "name"] = text
     return pn.widgets.Button(**kw)
+
+
+def param_row(parameterized: param.Parameterized, widths: dict[str, int]) -> pn.Row:
+    """A row of plain input widgets, one per parameter of ``parameterized`` named in ``widths``
+    (its width [px]): a menu for a choice, a number box for a number."""
+    widgets = []
+    for name, width in widths.items():
+        p = parameterized.param[name]
+        kind = (pn.widgets.Select if isinstance(p, param.Selector) else
+                pn.widgets.IntInput if isinstance(p, param.Integer) else pn.widgets.FloatInput)
+        widgets.append(kind.from_param(p, width=width))
+    return pn.Row(*widgets)
 
 
 # A long label wraps above its slider rather than run under the number box (large fonts).
