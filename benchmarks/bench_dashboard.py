@@ -193,6 +193,13 @@ def main(argv=None) -> int:
         times = stats[name]
         print(f"{name:14s} median {statistics.median(times):.2f} s, min {min(times):.2f} s, max {max(times):.2f} s "
               f"over {len(times)} (target {target} s on a quiet machine)")
+    solver = [float(m.group(1)) for m in (re.search(r"solver ([0-9.]+) s", t) for t in stats["server status"]) if m]
+    if len(solver) == len(stats["slider change"]):
+        rest = [total - run for total, run in zip(stats["slider change"], solver)]
+        stats["slider change, solver"], stats["slider change, rest"] = solver, rest
+        print(f"slider change  of which the solver median {statistics.median(solver):.2f} s; everything else "
+              f"(browser, server, workers' hand-over) median {statistics.median(rest):.2f} s, "
+              f"min {min(rest):.2f} s, max {max(rest):.2f} s")
     print("server side of the slider changes:", "; ".join(sorted(set(stats["server status"]))[:3]))
     stats["load_average"] = load
     stats["startup_s"] = startup

@@ -180,15 +180,20 @@ def test_corrugation_and_filter_messages_in_the_controls_units():
         "Roughness above the limit: 99 dB refused; allowed from -40 to 40 dB.")
 
 
-def test_resolution_notes_speak_microseconds():
-    class Fake:
-        description = {"resolution": (
-            "the shortest wavelength of the irregularity, 8.91 mm, excites 3117 Hz at 100 km/h: dt = 0.0001 s "
-            "gives 3.2 steps per period (needs 10); use dt <= 3.21e-05 s or leave the shorter wavelengths out",)}
-
-    (note,) = state.resolution_notes(Fake())
-    assert "a time step of 100 µs gives 3.2 steps" in note and "at most 32 µs" in note
-    assert note.startswith("The shortest wavelength") and " s " not in note
+def test_resolution_notes_speak_the_controls_units_and_agree_with_the_run():
+    rough = SimulationControls(speed_kmh=100.0, roughness="iso3095", roughness_shortest_mm=3.0)
+    for c in (rough, SimulationControls(), SimulationControls(corrugation="periodic", filter_Hz=2000.0)):
+        outcome = run_settings(c.settings())
+        # one note of the app for each problem simulate itself found (it says them in SI units)
+        assert len(outcome.notes) == len(outcome.result.description["resolution"])
+    outcome = run_settings(rough.settings())
+    assert len(outcome.notes) == 3  # time step, rail modes and filter all too coarse for 3 mm waves
+    dt_note = outcome.notes[0]
+    # by hand: the 3.15 mm band starts at 2.82 mm; 100 km/h over it is 27.78 / 0.00282 = 9856 Hz,
+    # and 10 steps a period need 1 / 98 560 s = 10.1 µs
+    assert rough.build().irregularity.shortest_wavelength == pytest.approx(2.82e-3, abs=0.005e-3)
+    assert "2.82 mm, excites 9856 Hz at 100 km/h: a time step of 100 µs gives 1 steps per period" in dt_note
+    assert "at most 10 µs" in dt_note and " s " not in dt_note and "(Advanced)" in outcome.notes[2]
 
 
 def test_wheel_numbering_is_one_based_in_the_app_and_zero_based_in_python():
@@ -417,7 +422,7 @@ def test_the_corrugation_scenario_shows_the_pinned_pinned_peak():
     # excited at speed / wavelength, about the pinned-pinned frequency, and resolved (no note)
     assert 27.0e-3 * pinned_pinned * 3.6 == pytest.approx(100.0, rel=0.02)
     assert f[np.argmax(psd)] == pytest.approx(pinned_pinned, rel=0.05)
-    assert state.resolution_notes(r) == []
+    assert outcome.notes == () and r.description["resolution"] == ()
     smooth = run_settings(SimulationControls(speed_kmh=100.0).settings()).result
     assert np.max(np.abs(r.rail_acceleration)) > 100 * np.max(np.abs(smooth.rail_acceleration))
 

@@ -11,7 +11,9 @@ from __future__ import annotations
 import logging
 import signal
 import sys
+import threading
 import time
+from functools import partial
 from pathlib import Path
 
 import holoviews as hv
@@ -20,8 +22,8 @@ import panel as pn
 import railviz
 from railviz.app.pool import RunPool, get_pool, set_pool
 from railviz.app.sensitivity import SensitivityView
-from railviz.app.state import SIMULATION_PARAMETERS, RunBudget
-from railviz.app.view import SimulationView
+from railviz.app.state import SIMULATION_PARAMETERS, RunBudget, SimulationControls
+from railviz.app.view import SimulationView, prepare_figures
 
 __all__ = ["create_app", "serve", "TITLE", "DOCS"]
 
@@ -83,6 +85,10 @@ def create_app(pool: RunPool | None = None, study_root=None):
         if problems:
             view.controls.notice = "Some values of the link were refused: " + " ".join(problems)
         pn.state.location.sync(view.controls, {name: name for name in SIMULATION_PARAMETERS})
+    # The default case (and any case run before) is in the pool's cache: the page is sent with
+    # its plots (in figures drawn ahead, if there are). Otherwise the run starts when the page
+    # has loaded.
+    shown = in_session and view.show_cached()
     sensitivity = SensitivityView(root=study_root or _STUDY_ROOT)
     # Every tab but the first is built when first opened: the first page carries only what it shows.
     later = [("Compare and sweep", view.compare_panel), ("Track receptance", lambda: view.receptance),
@@ -107,15 +113,21 @@ def create_app(pool: RunPool | None = None, study_root=None):
         # the whole page again in the browser.
         busy_indicator=None,
     )
-    # The default case (and any case run before) is in the pool's cache: the page is sent with
-    # its plots. Otherwise the run starts when the page has loaded.
-    if in_session and not view.show_cached():
+    if in_session and not shown:
         pn.state.onload(view.request)
     if in_session:
         pn.state.on_session_destroyed(lambda context: (view.close(), sensitivity.close()))
+        pn.state.onload(partial(_prepare_next_page, pool))
     template.view = view  # for tests and notebooks
     template.sensitivity = sensitivity
     return template
+
+
+def _prepare_next_page(pool) -> None:
+    """Draw the default case's figures for the next visitor, in a thread (this page has loaded)."""
+    outcome = pool.cached(SimulationControls().settings()) if hasattr(pool, "cached") else None
+    if outcome is not None:
+        threading.Thread(target=prepare_figures, args=(outcome,), daemon=True, name="railviz-figures").start()
 
 
 def _warm_page() -> None:
@@ -158,6 +170,7 @@ def serve(port: int = 5006, address: str = "127.0.0.1", show: bool = False, work
     pool = RunPool(workers=workers, **({"budget": budget} if budget else {})).start(wait=True)
     set_pool(pool)
     _warm_page()
+    _prepare_next_page(pool)
     print(f"railviz app: ready in {time.perf_counter() - start:.1f} s; serving http://{address}:{port}/ "
           "(Ctrl-C stops)", flush=True)
     origins = [f"{address}:{port}", f"localhost:{port}", f"127.0.0.1:{port}", *allow_websocket_origin]

@@ -39,7 +39,7 @@ from railviz import irregularity as rv_irregularity
 from railviz import presets
 from railviz._validation import MAX_MODES, MAX_VEHICLES
 from railviz.parameters import SPEED
-from railviz.simulation import run_layout
+from railviz.simulation import STEPS_PER_WAVELENGTH, run_layout
 from railviz.units import KMH, KN, KN_S_PER_M, MM, MN_PER_M, US, m_s_to_kmh
 
 __all__ = [
@@ -272,6 +272,7 @@ class RunOutcome:
     error: str | None = None
     elapsed: float = 0.0  # [s] wall time of building and running
     label: str = ""
+    notes: tuple = ()  # what the run cannot resolve, in the controls' units (resolution_notes)
 
     @property
     def ok(self) -> bool:
@@ -718,26 +719,42 @@ def run_settings(settings: dict, callback=None, budget: RunBudget | None = None)
         error = f"The simulation failed ({type(exc).__name__})."
     else:
         return RunOutcome(settings=dict(settings), result=result, elapsed=time.perf_counter() - start,
-                          label=label)
+                          label=label, notes=tuple(resolution_notes(inputs, result.filter_cutoff)))
     return RunOutcome(settings=dict(settings), error=error, elapsed=time.perf_counter() - start, label=label)
 
 
 # --- what the run cannot resolve ------------------------------------------------------------------
-_DT_IS = re.compile(r"\bdt = ([-+0-9.eE]+) s")
-_DT_AT_MOST = re.compile(r"\buse dt <= ([-+0-9.eE]+) s")
-
-
-def resolution_notes(result) -> list[str]:
+def resolution_notes(inputs: SimulationInputs, filter_cutoff: float | None) -> list[str]:
     """What the time step, the rail modes or the filter of a run cannot resolve of its
-    irregularity's band (``Result.description["resolution"]``), in the controls' units (µs)."""
+    irregularity's band, in the controls' units (µs, mm, Hz).
+
+    Made from railviz's own numbers, not from its sentences: the highest frequency the band
+    excites (:func:`railviz.irregularity.excitation_frequency`, speed ÷ shortest wavelength),
+    the steps per period a run needs (``railviz.simulation.STEPS_PER_WAVELENGTH``), the highest
+    rail mode (:func:`railviz.rail_modes`) and the acceleration filter ``filter_cutoff`` [Hz]
+    (None: unfiltered). The checks are those of ``Result.description["resolution"]``, which
+    says the same in SI units.
+    """
+    irregularity = inputs.irregularity
+    f_max = rv_irregularity.excitation_frequency(irregularity, inputs.speed) if irregularity is not None else 0.0
+    if f_max == 0.0:
+        return []
+    dt = float(inputs.options["dt"])
+    where = (f"The shortest wavelength of the irregularity, {irregularity.shortest_wavelength / MM:.3g} mm, "
+             f"excites {f_max:.4g} Hz at {m_s_to_kmh(inputs.speed):.4g} km/h")
     notes = []
-    for note in (result.description or {}).get("resolution", ()):
-        note = _DT_AT_MOST.sub(lambda m: f"use a time step of at most {math.floor(float(m.group(1)) / US):g} µs",
-                               note)
-        note = _DT_IS.sub(lambda m: f"a time step of {float(m.group(1)) / US:g} µs", note)
-        note = note.replace("raise the filter", "raise the acceleration filter (Advanced)").replace(
-            "use more rail modes", "use more rail modes (Advanced)")
-        notes.append(note[:1].upper() + note[1:] + ("" if note.endswith(".") else "."))
+    dt_needed = 1.0 / (STEPS_PER_WAVELENGTH * f_max)
+    if dt > dt_needed * (1.0 + 1e-9):
+        notes.append(f"{where}: a time step of {dt / US:g} µs gives {1.0 / (dt * f_max):.2g} steps per period "
+                     f"(needs {STEPS_PER_WAVELENGTH}); use a time step of at most {math.floor(dt_needed / US):g} "
+                     "µs or leave the shorter wavelengths out.")
+    highest_mode = float(np.max(railviz.rail_modes(inputs.track).angular_frequency)) / (2.0 * math.pi)
+    if highest_mode < f_max:
+        notes.append(f"{where}, but the highest rail mode is at {highest_mode:.4g} Hz: use more rail modes "
+                     "(Advanced) or leave the shorter wavelengths out.")
+    if filter_cutoff is not None and float(filter_cutoff) < f_max:
+        notes.append(f"{where}, above the {float(filter_cutoff):g} Hz acceleration filter: raise the acceleration "
+                     "filter (Advanced) to see the whole band.")
     return notes
 
 

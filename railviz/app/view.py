@@ -27,13 +27,13 @@ from railviz.app.plots import MAX_PINS, X_AXES, FigureSet, Style, figure_data, p
 from railviz.app.scenarios import SCENARIOS, scenario_names
 from railviz.app.state import (
     DEFAULT_BUDGET, NO_IRREGULARITY, OFF, SIMULATION_PARAMETERS, RunOutcome, SimulationControls,
-    describe_settings, resolution_notes, summarize, unused_parameters,
+    describe_settings, summarize, unused_parameters,
 )
 from railviz.app.receptance import ReceptanceView
 from railviz.app.sweep import SweepView
 from railviz.app.widgets import PRIMARY, Field, button, slider_parameter
 
-__all__ = ["SimulationView", "LocalPool", "summary_html"]
+__all__ = ["SimulationView", "LocalPool", "summary_html", "prepare_figures"]
 
 log = logging.getLogger("railviz.app")
 NO_SCENARIO = "(choose a scenario)"
@@ -161,9 +161,7 @@ class SimulationView(pn.viewable.Viewer):
         self._doc = pn.state.curdoc if (pn.state.curdoc and pn.state.curdoc.session_context) else None
         self._data = None
         self._table_shown = False  # the pins table is filled once its tab is built
-        self.figures = FigureSet(lambda name: pn.pane.Bokeh(
-            None, sizing_mode="stretch_width", min_width=360, css_classes=["rv-plot", f"rv-plot-{name}"],
-            styles={"flex": "1 1 560px"}))
+        self.figures = FigureSet(_plot_pane)
         self.sweep = SweepView(self.controls, pool, self.session, self.schedule)
         self.receptance = ReceptanceView(self.controls, pool, self.session, self.schedule)
         self.controls.param.watch(self._on_controls, SIMULATION_PARAMETERS)
@@ -250,7 +248,7 @@ class SimulationView(pn.viewable.Viewer):
                 for download in self._downloads:
                     download.disabled = False
                 self._csv_download.filename = export.file_stem(outcome.settings) + ".csv"
-                notes = resolution_notes(outcome.result)
+                notes = outcome.notes
                 self._resolution.object = "".join(f"<div class='rv-resolution-text'>{html.escape(n)}</div>"
                                                   for n in notes)
                 self._resolution.visible = bool(notes)
@@ -499,11 +497,17 @@ class SimulationView(pn.viewable.Viewer):
 
     def show_cached(self) -> bool:
         """Show the pool's finished run of the current settings at once, if it has one (the
-        first page then arrives with its plots); False if it has none."""
+        first page then arrives with its plots); False if it has none.
+
+        Call it before :meth:`results_panel`: figures drawn ahead for this run
+        (:func:`prepare_figures`) are then taken as they are.
+        """
         cached = getattr(self.pool, "cached", None)
         outcome = cached(self.controls.settings()) if cached is not None else None
         if outcome is None:
             return False
+        if not self.pins and self.x_axis == "time" and self.style == Style():
+            self.figures = _take_figures(outcome) or self.figures
         with self._lock:
             self._generation += 1
             generation = self._cached_generation = self._generation
@@ -539,6 +543,36 @@ class SimulationView(pn.viewable.Viewer):
     def __panel__(self):
         return pn.Row(pn.Column(self.controls_panel(), width=340), self.results_panel(),
                       sizing_mode="stretch_width")
+
+
+def _plot_pane(name: str) -> pn.pane.Bokeh:
+    return pn.pane.Bokeh(None, sizing_mode="stretch_width", min_width=360, css_classes=["rv-plot", f"rv-plot-{name}"],
+                         styles={"flex": "1 1 560px"})
+
+
+# Figures drawn ahead for the next page: building seven Bokeh figures is a good part of what a
+# new page costs the server, and it can be done before the visitor asks, off the page's path.
+_SPARE: dict = {}  # settings key -> FigureSet with that run drawn, default style, no pins
+_SPARE_LOCK = threading.Lock()
+
+
+def _key(settings: dict) -> tuple:
+    return tuple(sorted(settings.items()))
+
+
+def prepare_figures(outcome: RunOutcome) -> None:
+    """Draw ``outcome`` (a successful run) into new figures kept for the next page that
+    opens on its settings (see :meth:`SimulationView.show_cached`)."""
+    figures = FigureSet(_plot_pane)
+    figures.show(figure_data(outcome), Style())
+    with _SPARE_LOCK:
+        _SPARE.clear()  # one page ahead is enough
+        _SPARE[_key(outcome.settings)] = figures
+
+
+def _take_figures(outcome: RunOutcome) -> FigureSet | None:
+    with _SPARE_LOCK:
+        return _SPARE.pop(_key(outcome.settings), None)
 
 
 def _track_values(track: str) -> dict:
