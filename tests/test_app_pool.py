@@ -8,7 +8,7 @@ import time
 import pytest
 
 from railviz.app.pool import RunPool
-from railviz.app.state import RunBudget, SimulationControls
+from railviz.app.state import RunBudget, SimulationControls, summarize
 
 LIGHT = SimulationControls().settings()
 # A run several times the default case: 5x the steps (dt 20 µs instead of 100 µs).
@@ -46,7 +46,9 @@ def pool():
 
 def test_the_warm_up_computes_and_keeps_the_default_case(pool):
     outcome = pool.cached(LIGHT)
-    assert outcome is not None and outcome.ok and outcome.result.n_dof == 410
+    # handed over compact: the key numbers and the plotted curves, not the 8 MB Result
+    assert outcome is not None and outcome.ok and outcome.result is None
+    assert summarize(outcome)["Degrees of freedom"][0] == 410 and outcome.series.n_wheels == 4
     inbox = Inbox()
     assert pool.submit("s", "run", LIGHT, inbox.callback("a")) == "cached"
     assert inbox.wait("a", 1)[0] is outcome

@@ -358,6 +358,16 @@ def test_view_runs_pins_and_compares(view):
     assert "pin 5" in view.caption()
 
 
+def test_the_csv_has_every_step_of_the_run_on_display(view):
+    view.request()
+    assert view.shown.result is None  # the page holds the compact run, as from a worker
+    csv = view._csv().getvalue()  # noqa: SLF001 - what the download button serves
+    full = run_settings(view.controls.settings()).result.to_dataframe()
+    lines = csv.splitlines()
+    assert len(lines) == len(full) + 1 and lines[0] == ",".join(full.columns)
+    assert lines[-1] == full.tail(1).to_csv(index=False, header=False).strip()
+
+
 def test_a_refused_value_changes_nothing_else(view):
     view.request()
     field = view._fields["speed_kmh"]  # noqa: SLF001

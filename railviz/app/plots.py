@@ -91,21 +91,77 @@ class FigureData:
         return (self.xdim.name, self.log, tuple(s.name for s in self.series), len(self.hlines))
 
 
-def decimate(x, y, max_buckets: int = MAX_BUCKETS):
-    """Reduce a curve to the minimum and maximum of ``max_buckets`` buckets (order kept)."""
-    x = np.asarray(x)
+def decimation_indices(y, max_buckets: int = MAX_BUCKETS) -> np.ndarray:
+    """Indices of the minimum and maximum of each of ``max_buckets`` buckets of ``y`` (sorted)."""
     y = np.asarray(y)
     n = y.size
     if n <= 2 * max_buckets:
-        return x, y
+        return np.arange(n)
     size = int(np.ceil(n / max_buckets))
     m = n // size * size
     blocks = y[:m].reshape(-1, size)
     offsets = np.arange(blocks.shape[0]) * size
     lo = blocks.argmin(axis=1) + offsets
     hi = blocks.argmax(axis=1) + offsets
-    idx = np.sort(np.concatenate([lo, hi, np.arange(m, n)]))
-    return x[idx], y[idx]
+    return np.sort(np.concatenate([lo, hi, np.arange(m, n)]))
+
+
+def decimate(x, y, max_buckets: int = MAX_BUCKETS):
+    """Reduce a curve to the minimum and maximum of ``max_buckets`` buckets (order kept)."""
+    idx = decimation_indices(y, max_buckets)
+    return np.asarray(x)[idx], np.asarray(y)[idx]
+
+
+@dataclass(frozen=True)
+class RunSeries:
+    """One run's curves reduced for plotting, in display units: what :func:`figure_data` needs.
+
+    A few hundred kB instead of the Result's 8 MB, so a worker process hands this (and the key
+    numbers) to the server rather than the Result. Each history is ``(time [s], position of the
+    first wheel [m], value)`` at the same decimated steps (:func:`decimation_indices`).
+    """
+
+    histories: dict  # rail_acceleration [m/s²], sleeper_acceleration [m/s²], rail_sleeper_force [kN], rail_displacement [mm]
+    forces: tuple  # per wheel: (time [s], first-wheel position [m], contact force [kN])
+    irregularity: dict  # wheel index -> (its position [m], irregularity under it [mm])
+    spectra: dict  # "rail", "sleeper" -> (frequency [Hz], acceleration PSD [(m/s²)²/Hz])
+    static_loads: tuple  # the distinct static wheel loads [kN]
+
+    @property
+    def n_wheels(self) -> int:
+        return len(self.forces)
+
+
+def _key_wheel(settings: dict, n_wheels: int) -> int:
+    """The wheel a pinned run shows: the flat wheel, else the first (0-based)."""
+    if settings.get("defect") == "wheel flat" and 1 <= settings.get("flat_wheel", 1) <= n_wheels:
+        return settings["flat_wheel"] - 1
+    return 0
+
+
+def run_series(result, settings: dict) -> RunSeries:
+    """The plot-ready curves of ``result`` (a railviz Result of ``settings``)."""
+    t = np.asarray(result.time)
+    front = np.asarray(result.wheel_position)[:, 0]
+
+    def history(y, scale=1.0):
+        y = np.asarray(y) / scale
+        idx = decimation_indices(y)
+        return t[idx], front[idx], y[idx]
+
+    histories = {"rail_acceleration": history(result.rail_acceleration),
+                 "sleeper_acceleration": history(result.sleeper_acceleration),
+                 "rail_sleeper_force": history(result.rail_sleeper_force, KN),
+                 "rail_displacement": history(result.rail_displacement, MM)}
+    force = np.asarray(result.contact_force)
+    forces = tuple(history(force[:, w], KN) for w in range(force.shape[1]))
+    irregularity = {w: decimate(np.asarray(result.wheel_position)[:, w], np.asarray(result.irregularity)[:, w] / MM)
+                    for w in sorted({0, _key_wheel(settings, force.shape[1])})}
+    cutoff = getattr(result, "filter_cutoff", None)
+    spectra = {"rail": acceleration_psd(t, result.rail_acceleration, cutoff),
+               "sleeper": acceleration_psd(t, result.sleeper_acceleration, cutoff)}
+    loads = tuple(float(v) for v in np.unique(np.round(np.asarray(result.static_wheel_loads) / KN, 2)))
+    return RunSeries(histories, forces, irregularity, spectra, loads)
 
 
 def acceleration_psd(t, acc, cutoff=None):
@@ -145,14 +201,6 @@ def _differing_labels(runs: list[RunOutcome]) -> list[str]:
     return labels
 
 
-def _key_wheel(run: RunOutcome) -> int:
-    s = run.settings
-    n = run.result.contact_force.shape[1]
-    if s.get("defect") == "wheel flat" and 1 <= s.get("flat_wheel", 1) <= n:
-        return s["flat_wheel"] - 1
-    return 0
-
-
 def figure_data(current: RunOutcome, pins=(), x_axis: str = "time") -> dict[str, FigureData]:
     """The series of every figure for the run on display and the pinned runs.
 
@@ -166,43 +214,39 @@ def figure_data(current: RunOutcome, pins=(), x_axis: str = "time") -> dict[str,
     data = {name: FigureData(xdim=FRONT if x_axis == "position" else TIME) for name in PLOT_NAMES}
     data["irregularity"] = FigureData(xdim=POSITION)
     data["spectra"] = FigureData(xdim=FREQUENCY, log=True)
+    position = x_axis == "position"
     for k, run in enumerate(runs):
-        r = run.result
-        t = np.asarray(r.time)
-        x = np.asarray(r.wheel_position)[:, 0] if x_axis == "position" else t
+        ser = run.series if run.series is not None else run_series(run.result, run.settings)
         pinned = k > 0
         tag = (f"pin {k}: {short[k]}" if pinned else (f"now: {short[0]}" if pins else ""))
         color = PIN_COLORS[(k - 1) % len(PIN_COLORS)] if pinned else CURRENT
         style = dict(color=color, dash="dashed" if pinned else "solid", width=1.2 if pinned else 1.4)
 
-        def add(name, y, scale=1.0, label=None, **kw):
-            xs, ys = decimate(x, np.asarray(y) / scale)
-            data[name].series.append(Series(label or tag or name.replace("_", " "), xs, ys, **{**style, **kw}))
+        def add(name, curve, label=None, **kw):
+            t, front, y = curve
+            data[name].series.append(Series(label or tag or name.replace("_", " "), front if position else t, y,
+                                            **{**style, **kw}))
 
-        add("rail_acceleration", r.rail_acceleration)
-        add("sleeper_acceleration", r.sleeper_acceleration, **({} if pinned else {"color": SLEEPER}))
-        add("rail_sleeper_force", r.rail_sleeper_force, KN)
-        add("rail_displacement", r.rail_displacement, MM)
-        force = np.asarray(r.contact_force)
+        add("rail_acceleration", ser.histories["rail_acceleration"])
+        add("sleeper_acceleration", ser.histories["sleeper_acceleration"], **({} if pinned else {"color": SLEEPER}))
+        add("rail_sleeper_force", ser.histories["rail_sleeper_force"])
+        add("rail_displacement", ser.histories["rail_displacement"])
+        key = _key_wheel(run.settings, ser.n_wheels)
         if pinned:
-            w = _key_wheel(run)
-            add("contact_force", force[:, w], KN, label=f"{tag} (wheel {w + 1})")
+            add("contact_force", ser.forces[key], label=f"{tag} (wheel {key + 1})")
         else:
-            for w in range(force.shape[1]):
-                add("contact_force", force[:, w], KN, label=f"wheel {w + 1}",
-                    color=WHEEL_COLORS[w % len(WHEEL_COLORS)])
-            for load in np.unique(np.round(np.asarray(r.static_wheel_loads) / KN, 2)):
-                data["contact_force"].hlines.append((float(load), "static wheel load"))
-        wheels = [0] if pinned else sorted({0, _key_wheel(run)})
-        for w in wheels:
-            xs, zs = decimate(np.asarray(r.wheel_position)[:, w], np.asarray(r.irregularity)[:, w] / MM)
+            for w, curve in enumerate(ser.forces):
+                add("contact_force", curve, label=f"wheel {w + 1}", color=WHEEL_COLORS[w % len(WHEEL_COLORS)])
+            data["contact_force"].hlines.extend((load, "static wheel load") for load in ser.static_loads)
+        for w in ([0] if pinned else sorted({0, key})):
+            xs, zs = ser.irregularity[w]
             label = f"{tag} (wheel {w + 1})" if pinned else f"under wheel {w + 1}"
             data["irregularity"].series.append(Series(label, xs, zs, **{
                 **style, **({} if pinned or w == 0 else {"color": SLEEPER})}))
-        for acc, part, col in ((r.rail_acceleration, "rail", CURRENT), (r.sleeper_acceleration, "sleeper", SLEEPER)):
+        for part, col in (("rail", CURRENT), ("sleeper", SLEEPER)):
             if pinned and part == "sleeper":
                 continue
-            f, p = acceleration_psd(t, acc, getattr(r, "filter_cutoff", None))
+            f, p = ser.spectra[part]
             name = f"{tag} ({part})" if pinned else (f"{part} {tag}".strip() if tag else part)
             data["spectra"].series.append(Series(name, f, p, **{**style, **({} if pinned else {"color": col})}))
     return data

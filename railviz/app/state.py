@@ -265,18 +265,29 @@ class SimulationInputs:
 
 @dataclass(frozen=True)
 class RunOutcome:
-    """What one run produced: a Result, or a message for the page saying why not."""
+    """What one run produced: a Result, or a message for the page saying why not.
+
+    A run from a worker process carries, instead of the Result (8 MB), its key numbers
+    (``summary``, as :func:`summarize` gives them) and its plot-ready curves (``series``,
+    :class:`railviz.app.plots.RunSeries`); :meth:`compact` makes that form.
+    """
 
     settings: dict  # the controls in display units, as run
-    result: Any = None  # railviz Result, None on error
+    result: Any = None  # railviz Result, None on error or in the compact form
     error: str | None = None
     elapsed: float = 0.0  # [s] wall time of building and running
     label: str = ""
     notes: tuple = ()  # what the run cannot resolve, in the controls' units (resolution_notes)
+    summary: dict | None = None  # key numbers, {name: (value, unit)}
+    series: Any = None  # plot-ready curves (railviz.app.plots.RunSeries)
 
     @property
     def ok(self) -> bool:
-        return self.result is not None and self.error is None
+        return (self.result is not None or self.series is not None) and self.error is None
+
+    def compact(self, series) -> "RunOutcome":
+        """This successful run with its key numbers and ``series`` in place of the Result."""
+        return dataclasses.replace(self, result=None, summary=summarize(self), series=series)
 
 
 def _bounds_text(p: param.Parameter, unit: str) -> str:
@@ -761,6 +772,8 @@ def resolution_notes(inputs: SimulationInputs, filter_cutoff: float | None) -> l
 # --- key numbers ----------------------------------------------------------------------------------
 def summarize(outcome: RunOutcome) -> dict[str, tuple[Any, str]]:
     """Key numbers of a successful run, in display units: {name: (value, unit)}."""
+    if outcome.summary is not None:
+        return outcome.summary
     r = outcome.result
     force = np.asarray(r.contact_force)
     loads = np.asarray(r.static_wheel_loads, dtype=float)

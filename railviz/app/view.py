@@ -253,7 +253,7 @@ class SimulationView(pn.viewable.Viewer):
                                                   for n in notes)
                 self._resolution.visible = bool(notes)
                 self.error = ""
-                solver = outcome.result.report.wall_time
+                solver = summarize(outcome)["Solver run time"][0]
                 drawing = f"drawing {time.perf_counter() - start:.2f} s on the server"
                 status = (f"Shown from the server's finished runs; {drawing}." if generation == self._cached_generation
                           else f"Updated: solver {solver:.2f} s, {drawing}.")
@@ -335,12 +335,21 @@ class SimulationView(pn.viewable.Viewer):
 
     # -- downloads -------------------------------------------------------------------------------
     def _csv(self):
+        """Every step of the run on display: its Result, or the worker's (which kept it)."""
         if self.shown is None:
             return io.StringIO("")
-        buffer = io.StringIO()
-        self.shown.result.to_dataframe().to_csv(buffer, index=False)
-        buffer.seek(0)
-        return buffer
+        if self.shown.result is not None:
+            return io.StringIO(self.shown.result.to_dataframe().to_csv(index=False))
+        done, box = threading.Event(), {}
+
+        def got(text):
+            box["text"] = text
+            done.set()
+
+        self.pool.submit(self.session, "csv", self.shown.settings, got, function=worker.csv_job, cancel_running=False)
+        done.wait(self.pool.budget.max_seconds + 10.0)
+        text = box.get("text")
+        return io.StringIO(text if isinstance(text, str) else "")
 
     def caption(self) -> str:
         """The settings of the run on display (and of the pins), for figure captions."""

@@ -7,6 +7,7 @@ superseded or over-long run stops within one chunk.
 
 from __future__ import annotations
 
+import collections
 import time
 import warnings
 
@@ -16,6 +17,7 @@ from threadpoolctl import threadpool_limits
 
 import railviz
 
+from railviz.app.plots import run_series
 from railviz.app.state import (
     DEFAULT_BUDGET, RunBudget, RunCancelled, RunOutcome, RunTimedOut, SIMULATION_PARAMETERS, SimulationControls,
     build_inputs, peaks, run_settings,
@@ -44,8 +46,45 @@ def _callback(slot: int | None, budget: RunBudget):
     return check
 
 
+# The last full Results of this process, for a CSV download of a run it computed.
+_FULL: collections.OrderedDict = collections.OrderedDict()
+_FULL_SIZE = 3
+
+
 def run_job(slot: int | None, settings: dict, budget: RunBudget = DEFAULT_BUDGET) -> RunOutcome | None:
-    """Simulate ``settings`` (display units); None if the run was cancelled."""
+    """Simulate ``settings`` (display units); None if the run was cancelled.
+
+    Returns the compact outcome (key numbers and plot-ready curves, a few hundred kB): handing
+    the whole Result (8 MB) to the server took some 60 ms on a loaded machine, the compact form
+    about 1 ms. The Result stays in this process for :func:`csv_job`.
+    """
+    outcome = _run(slot, settings, budget)
+    if outcome is None or not outcome.ok:
+        return outcome
+    _FULL[_key(settings)] = outcome.result
+    while len(_FULL) > _FULL_SIZE:
+        _FULL.popitem(last=False)
+    return outcome.compact(run_series(outcome.result, outcome.settings))
+
+
+def csv_job(slot: int | None, settings: dict, budget: RunBudget = DEFAULT_BUDGET) -> str:
+    """Every step of the run of ``settings`` as CSV text (``Result.to_dataframe``): the Result
+    this process kept, else the run again (same settings, same seed, same numbers)."""
+    result = _FULL.get(_key(settings))
+    if result is None:
+        outcome = _run(slot, settings, budget)
+        if outcome is None or not outcome.ok:
+            return ""
+        result = outcome.result
+    return result.to_dataframe().to_csv(index=False)
+
+
+def _key(settings: dict) -> tuple:
+    return tuple(sorted(settings.items()))
+
+
+def _run(slot: int | None, settings: dict, budget: RunBudget) -> RunOutcome | None:
+    """The full outcome (with its Result) of ``settings``; None if cancelled."""
     try:
         return run_settings(settings, callback=_callback(slot, budget), budget=budget)
     except RunTimedOut:
@@ -58,7 +97,7 @@ def run_job(slot: int | None, settings: dict, budget: RunBudget = DEFAULT_BUDGET
 
 def peak_job(slot: int | None, settings: dict, budget: RunBudget = DEFAULT_BUDGET):
     """Peaks of one sweep point in display units, an error message, or None if cancelled."""
-    outcome = run_job(slot, settings, budget)
+    outcome = _run(slot, settings, budget)
     if outcome is None:
         return None
     if not outcome.ok:
