@@ -272,8 +272,11 @@ def test_figures_update_in_place_when_only_the_data_changes(default_outcome):
     figures = plots.FigureSet(lambda name: type("Pane", (), {"object": None})())
     style = plots.Style()
     assert figures.show(plots.figure_data(default_outcome), style) is False
+    profile = figures._sources["irregularity"][0].data  # noqa: SLF001
     faster = run_settings(dict(default_outcome.settings, speed_kmh=120.0))
     assert figures.show(plots.figure_data(faster), style) is True  # same curves: data only
+    # the profile along the track does not depend on the speed: that figure is left alone
+    assert figures._sources["irregularity"][0].data is profile  # noqa: SLF001
     source = figures._sources["rail_acceleration"][0]  # noqa: SLF001 - the test looks inside
     assert source.data["time"][-1] == pytest.approx(faster.result.time[-1])
     assert np.max(source.data["y"]) == pytest.approx(np.max(faster.result.rail_acceleration))

@@ -1,14 +1,17 @@
 """The dashboard's figures: data of a run (and pinned runs) as series, drawn with Bokeh.
 
-:func:`figure_data` turns results into plain series (numpy, no drawing), so it can run in a
-worker thread and is easy to test. :class:`FigureSet` shows them in Bokeh figures the app
-builds itself: a new run with the same series (same names) goes into the figures' own
-``ColumnDataSource`` objects, so the browser keeps its figures and receives only new data; a
-change of the series (another train length, a pinned run, the x-axis) or of the style
-(presentation mode, legends) builds new figures and replaces the panes' objects. (HoloViews
-streams do the same but cost several times more on the server for seven figures.)
-Long histories are reduced to at most ``2 * MAX_BUCKETS`` points by keeping each bucket's
-minimum and maximum, so peaks survive the reduction; the CSV download has every step.
+:func:`run_series` reduces one run's Result to its plot-ready curves (:class:`RunSeries`, in
+the worker process that ran it); :func:`figure_data` arranges the curves of the run on display
+and the pinned runs into the figures' series (numpy, no drawing), easy to test.
+:class:`FigureSet` shows them in Bokeh figures the app builds itself: a new run with the same
+series (same names) goes into the figures' own ``ColumnDataSource`` objects, so the browser
+keeps its figures and receives only new data; a change of the series (another train length, a
+pinned run, the x-axis) or of the style (presentation mode, legends) builds new figures and
+replaces the panes' objects. (HoloViews streams, a ``DynamicMap`` with a ``Pipe`` per figure,
+do the same but cost the server about 0.3 s of CPU per run for the seven figures, against 2 ms
+here: see docs/dashboard.md.) Long histories are reduced to at most ``2 * MAX_BUCKETS`` points by
+keeping each bucket's minimum and maximum, so peaks survive the reduction; the CSV download has
+every step.
 """
 
 from __future__ import annotations
@@ -86,6 +89,9 @@ class FigureData:
     hlines: list = field(default_factory=list)  # [(value, label)]
     xdim: Axis = TIME
     log: bool = False
+    #: What the curves depend on, if known: a figure whose key equals the one on display is left
+    #: as it is (nothing sent, nothing redrawn).
+    key: tuple | None = None
 
     def signature(self) -> tuple:
         return (self.xdim.name, self.log, tuple(s.name for s in self.series), len(self.hlines))
@@ -201,6 +207,17 @@ def _differing_labels(runs: list[RunOutcome]) -> list[str]:
     return labels
 
 
+#: Settings that do not change the irregularity under the wheels along the track (only how
+#: densely it is sampled, or the response to it).
+_NOT_THE_PROFILE = {"speed_kmh", "dt_us", "filter_Hz", "initial", "rail_model", "n_modes",
+                    "rail_pad_stiffness_MN_m", "rail_pad_damping_kNs_m", "subgrade_stiffness_MN_m",
+                    "subgrade_damping_kNs_m"}
+
+
+def _profile_key(settings: dict) -> tuple:
+    return tuple(sorted((k, v) for k, v in settings.items() if k not in _NOT_THE_PROFILE))
+
+
 def figure_data(current: RunOutcome, pins=(), x_axis: str = "time") -> dict[str, FigureData]:
     """The series of every figure for the run on display and the pinned runs.
 
@@ -214,6 +231,7 @@ def figure_data(current: RunOutcome, pins=(), x_axis: str = "time") -> dict[str,
     data = {name: FigureData(xdim=FRONT if x_axis == "position" else TIME) for name in PLOT_NAMES}
     data["irregularity"] = FigureData(xdim=POSITION)
     data["spectra"] = FigureData(xdim=FREQUENCY, log=True)
+    data["irregularity"].key = tuple(_profile_key(run.settings) for run in runs)
     position = x_axis == "position"
     for k, run in enumerate(runs):
         ser = run.series if run.series is not None else run_series(run.result, run.settings)
@@ -378,6 +396,7 @@ class FigureSet:
         self._spans: dict = {}
         self._signatures: dict = {}
         self._figures: dict = {}
+        self._keys: dict = {}  # figure -> FigureData.key of the curves on display
         self._ends: dict = {}  # id(range) -> the ends last set from the data
         self._style = None
         self._shared = None
@@ -422,6 +441,9 @@ class FigureSet:
             if linked:
                 shared_x.append(x_ends)
             if self._fits(name, fig):
+                if fig.key is not None and fig.key == self._keys.get(name):
+                    continue  # the same curves (e.g. the profile after a change of speed)
+                self._keys[name] = fig.key
                 for source, s in zip(self._sources[name], fig.series):
                     source.data = _columns(fig, s)
                 for span, (value, _) in zip(self._spans[name], fig.hlines):
@@ -439,6 +461,7 @@ class FigureSet:
             if not linked:
                 self._set_range(p.x_range, x_ends, fresh=True)
             self._figures[name] = p
+            self._keys[name] = fig.key
             self._signatures[name] = fig.signature()
             self.panes[name].object = p
         if shared_x:
