@@ -38,6 +38,9 @@ DOC_PAGES = {"The dashboard": "dashboard.md", "The model": "model.md", "Conventi
 _STUDY_ROOT = None  # set by serve(); else RAILVIZ_STUDY_ROOT or ./studies
 
 
+_EXTENSIONS_FOR_ALL = False  # set once `railviz app` loaded the extensions for every session
+
+
 def _extensions():
     # The server serves Bokeh's and Panel's JavaScript itself: the page works offline.
     pn.extension(throttled=True, notifications=False)
@@ -72,7 +75,8 @@ def help_panel():
 def create_app(pool: RunPool | None = None, study_root=None):
     """Build one session's page: controls in the sidebar; simulation, compare and sweep,
     track receptance, sensitivity and help tabs."""
-    _extensions()
+    if not _EXTENSIONS_FOR_ALL:  # under `panel serve` each session loads them (0.1 s of a page)
+        _extensions()
     pool = pool or get_pool()
     if isinstance(pool, RunPool) and not pool.started:
         # Under `panel serve --warm` this runs before the first visitor: the kernels are loaded
@@ -117,17 +121,24 @@ def create_app(pool: RunPool | None = None, study_root=None):
         pn.state.onload(view.request)
     if in_session:
         pn.state.on_session_destroyed(lambda context: (view.close(), sensitivity.close()))
-        pn.state.onload(partial(_prepare_next_page, pool))
+        # A few seconds after this page has loaded: the browser may still be drawing it, and on
+        # a machine with few cores the server's work would slow that down.
+        pn.state.onload(partial(_prepare_next_page, pool, 3.0))
     template.view = view  # for tests and notebooks
     template.sensitivity = sensitivity
     return template
 
 
-def _prepare_next_page(pool) -> None:
-    """Draw the default case's figures for the next visitor, in a thread (this page has loaded)."""
+def _prepare_next_page(pool, delay: float = 0.0) -> None:
+    """Draw the default case's figures for the next visitor in a thread, after ``delay`` [s]."""
     outcome = pool.cached(SimulationControls().settings()) if hasattr(pool, "cached") else None
+
+    def prepare():
+        time.sleep(delay)
+        prepare_figures(outcome)
+
     if outcome is not None:
-        threading.Thread(target=prepare_figures, args=(outcome,), daemon=True, name="railviz-figures").start()
+        threading.Thread(target=prepare, daemon=True, name="railviz-figures").start()
 
 
 def _warm_page() -> None:
@@ -162,8 +173,10 @@ def serve(port: int = 5006, address: str = "127.0.0.1", show: bool = False, work
     budget : RunBudget, optional
         Largest run a visitor may start.
     """
-    global _STUDY_ROOT
+    global _STUDY_ROOT, _EXTENSIONS_FOR_ALL
     _STUDY_ROOT = Path(study_root).expanduser().resolve() if study_root else None
+    _extensions()  # once for every session
+    _EXTENSIONS_FOR_ALL = True
     start = time.perf_counter()
     print(f"railviz app: starting {workers} worker process{'es' * (workers > 1)} and loading the compiled "
           "kernels…", flush=True)
