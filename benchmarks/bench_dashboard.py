@@ -6,7 +6,8 @@ loads the compiled kernels in the workers, is timed separately), then times in t
 - the first page: from opening the URL until the default case's key numbers and plots show;
 - a slider change: one step of the speed slider (keyboard), from the key press until the page
   shows the key numbers of the new speed, the plotted data has changed and the busy indicator
-  is off (targets: 0.5 s on a quiet machine);
+  is off, timed in the page itself (target: 0.5 s on a quiet machine); the part of it that is
+  not the solver's run is printed too;
 - a train change: one step of the "vehicles in the train" slider, 1 -> 2 or 2 -> 1 vehicles,
   until the page shows the new train and is idle (target: 1.5 s);
 - the track receptance tab: from the click on the tab until its figures and resonances show,
@@ -90,20 +91,46 @@ def _summary(page) -> str:
     return page.locator(".rv-summary").first.inner_text()
 
 
+# In the page: from the key press (a listener on the document) to the animation frame after the
+# one at which the key numbers name the new run, the plotted data has changed (if asked) and the
+# status says idle, read from the page's Bokeh models at every frame: by then the figures have
+# been drawn with the new data. This is the time the visitor waits. (Playwright's own waits poll at growing intervals, up to 0.5 s,
+# and add their round trips: they serve only to wait here, not to time.)
+JS_ARM = """([expect, before, data]) => {
+  const re = new RegExp(expect);
+  window.__rv = {press: null, done: null};
+  document.addEventListener('keydown', () => { if (window.__rv.press === null) window.__rv.press = performance.now(); },
+                            {capture: true, once: true});
+  const models = () => window.Bokeh.documents.flatMap(d => [...d.all_models]);
+  const text = (cls) => models().filter(m => (m.css_classes || []).includes(cls)).map(m => m.text || '').join(' ');
+  const decode = (t) => { const e = document.createElement('textarea'); e.innerHTML = t; return e.value; };
+  const times = %s;
+  const frame = () => {
+    if (window.__rv.press !== null) {
+      const label = decode(text('rv-summary-pane')).match(/rv-label[^>]*>([^<]*)</);
+      const ok = label && re.test(label[1]) && decode(text('rv-status')).includes("data-busy='0'")
+                 && (!data || times().some(v => !before.includes(v)));
+      // one frame more: the frame in which the new data arrived, and Bokeh drew it, is done
+      if (ok) { requestAnimationFrame(() => { window.__rv.done = performance.now(); }); return; }
+    }
+    requestAnimationFrame(frame);
+  };
+  requestAnimationFrame(frame);
+}""" % JS_TIME_MAXIMA
+
+
 def _step(page, css_class: str, key: str, expect: str, data_changes: bool) -> float:
-    """Press ``key`` on a slider handle; seconds until the run's label matches the regular
-    expression ``expect`` and the page is idle."""
-    before = set(page.evaluate(JS_TIME_MAXIMA))
+    """Press ``key`` on a slider handle; seconds, measured in the page, until the run's label
+    matches the regular expression ``expect``, the plotted data changed and the page is idle."""
+    before = list(page.evaluate(JS_TIME_MAXIMA))
     handle = page.locator(f".{css_class} .noUi-handle").first
     handle.focus()
-    start = time.perf_counter()
+    page.evaluate(JS_ARM, [expect, before, data_changes])
     handle.press(key)
-    page.locator(".rv-label", has_text=re.compile(expect)).first.wait_for(timeout=120_000)
-    if data_changes:
-        page.wait_for_function(f"(before) => ({JS_TIME_MAXIMA})().some(v => !before.includes(v))",
-                               arg=list(before), timeout=120_000)
-    page.locator(".rv-status-text[data-busy='0']").wait_for(timeout=120_000)
-    return time.perf_counter() - start
+    page.wait_for_function("() => window.__rv.done !== null", timeout=120_000)
+    press, done = page.evaluate("() => [window.__rv.press, window.__rv.done]")
+    page.locator(".rv-label", has_text=re.compile(expect)).first.wait_for(timeout=120_000)  # and it shows
+    return (done - press) / 1000.0
 
 
 def _open_page(browser, url: str):
