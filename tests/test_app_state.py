@@ -18,8 +18,9 @@ from railviz import irregularity as rv_irregularity
 from railviz import presets, studies
 from railviz.app import export, plots, state
 from railviz.app.scenarios import SCENARIOS
+from railviz.rail import rail_modes
 from railviz.app.state import DEFAULT_BUDGET, BudgetExceeded, RunBudget, SimulationControls, build_inputs, \
-    run_settings, summarize
+    describe_settings, run_settings, summarize
 
 
 @pytest.fixture(scope="module")
@@ -179,15 +180,20 @@ def test_corrugation_and_filter_messages_in_the_controls_units():
         "Roughness above the limit: 99 dB refused; allowed from -40 to 40 dB.")
 
 
-def test_resolution_notes_speak_microseconds():
-    class Fake:
-        description = {"resolution": (
-            "the shortest wavelength of the irregularity, 8.91 mm, excites 3117 Hz at 100 km/h: dt = 0.0001 s "
-            "gives 3.2 steps per period (needs 10); use dt <= 3.21e-05 s or leave the shorter wavelengths out",)}
-
-    (note,) = state.resolution_notes(Fake())
-    assert "a time step of 100 µs gives 3.2 steps" in note and "at most 32 µs" in note
-    assert note.startswith("The shortest wavelength") and " s " not in note
+def test_resolution_notes_speak_the_controls_units_and_agree_with_the_run():
+    rough = SimulationControls(speed_kmh=100.0, roughness="iso3095", roughness_shortest_mm=3.0)
+    for c in (rough, SimulationControls(), SimulationControls(corrugation="periodic", filter_Hz=2000.0)):
+        outcome = run_settings(c.settings())
+        # one note of the app for each problem simulate itself found (it says them in SI units)
+        assert len(outcome.notes) == len(outcome.result.description["resolution"])
+    outcome = run_settings(rough.settings())
+    assert len(outcome.notes) == 3  # time step, rail modes and filter all too coarse for 3 mm waves
+    dt_note = outcome.notes[0]
+    # by hand: the 3.15 mm band starts at 2.82 mm; 100 km/h over it is 27.78 / 0.00282 = 9856 Hz,
+    # and 10 steps a period need 1 / 98 560 s = 10.1 µs
+    assert rough.build().irregularity.shortest_wavelength == pytest.approx(2.82e-3, abs=0.005e-3)
+    assert "2.82 mm, excites 9856 Hz at 100 km/h: a time step of 100 µs gives 1 steps per period" in dt_note
+    assert "at most 10 µs" in dt_note and " s " not in dt_note and "(Advanced)" in outcome.notes[2]
 
 
 def test_wheel_numbering_is_one_based_in_the_app_and_zero_based_in_python():
@@ -266,8 +272,11 @@ def test_figures_update_in_place_when_only_the_data_changes(default_outcome):
     figures = plots.FigureSet(lambda name: type("Pane", (), {"object": None})())
     style = plots.Style()
     assert figures.show(plots.figure_data(default_outcome), style) is False
+    profile = figures._sources["irregularity"][0].data  # noqa: SLF001
     faster = run_settings(dict(default_outcome.settings, speed_kmh=120.0))
     assert figures.show(plots.figure_data(faster), style) is True  # same curves: data only
+    # the profile along the track does not depend on the speed: that figure is left alone
+    assert figures._sources["irregularity"][0].data is profile  # noqa: SLF001
     source = figures._sources["rail_acceleration"][0]  # noqa: SLF001 - the test looks inside
     assert source.data["time"][-1] == pytest.approx(faster.result.time[-1])
     assert np.max(source.data["y"]) == pytest.approx(np.max(faster.result.rail_acceleration))
@@ -291,11 +300,26 @@ def test_png_export_has_the_figures(default_outcome):
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 50_000
 
 
+def test_the_rail_model_control_reaches_the_track():
+    c = SimulationControls()
+    assert c.rail_model == "euler" and c.build().track.rail_model == "euler"  # the paper's rail
+    assert "not one of the choices" in c.try_set("rail_model", "rigid")
+    assert c.try_set("rail_model", "timoshenko") == "" and "Timoshenko rail" in describe_settings(c.settings())
+    track = c.build().track
+    assert track.rail_model == "timoshenko" and track.n_modes == c.n_modes
+    # Shear and rotary inertia soften only the short bending waves: the longest mode keeps its
+    # frequency, the shortest (the 0.64 m waves near the pinned-pinned resonance) drops.
+    euler = rail_modes(track.replace(rail_model="euler")).angular_frequency
+    timoshenko = rail_modes(track).angular_frequency
+    assert timoshenko[0] == pytest.approx(euler[0], rel=1e-3)
+    assert np.all(timoshenko <= euler * (1 + 1e-12)) and timoshenko[-1] < 0.95 * euler[-1]
+
+
 # --- export -------------------------------------------------------------------------------------
 def test_python_script_reproduces_the_run(tmp_path):
     c = SimulationControls(speed_kmh=110.0, rail_pad_stiffness_MN_m=150.0, defect="wheel flat", flat_wheel=3,
                            roughness="iso3095", roughness_level_dB=-5.0, corrugation="isolated",
-                           corrugation_wavelength_mm=60.0, filter_Hz=800.0)
+                           corrugation_wavelength_mm=60.0, filter_Hz=800.0, rail_model="timoshenko")
     outcome = run_settings(c.settings())
     script = tmp_path / "case.py"
     script.write_text(export.python_script(c.settings()))
@@ -307,7 +331,7 @@ def test_python_script_reproduces_the_run(tmp_path):
 
 def test_study_toml_defines_the_same_case():
     c = SimulationControls(n_vehicles=2, subgrade_stiffness_MN_m=40.0, defect="dipped joint",
-                           corrugation="periodic", filter_Hz=1000.0)
+                           corrugation="periodic", filter_Hz=1000.0, rail_model="timoshenko")
     inputs = c.build()
     study = studies.study_from_toml(export.study_toml(c.settings()))
     case = study.cases[0]
@@ -326,6 +350,8 @@ def test_view_runs_pins_and_compares(view):
     view.pin()
     view.controls.speed_kmh = 120.0
     assert [p.settings["speed_kmh"] for p in view.pins] == [90.0]
+    assert view._table.object is None  # noqa: SLF001 - not filled before its tab is built
+    view.compare_panel()
     table = view._table.object  # noqa: SLF001
     assert list(table["run"]) == ["now", "pin 1"] and "120 km/h" in table["settings"][0]
     for speed in (100.0, 110.0, 130.0, 140.0):
@@ -333,6 +359,16 @@ def test_view_runs_pins_and_compares(view):
         view.pin()
     assert len(view.pins) == 5 and len({p.settings["speed_kmh"] for p in view.pins}) == 5
     assert "pin 5" in view.caption()
+
+
+def test_the_csv_has_every_step_of_the_run_on_display(view):
+    view.request()
+    assert view.shown.result is None  # the page holds the compact run, as from a worker
+    csv = view._csv().getvalue()  # noqa: SLF001 - what the download button serves
+    full = run_settings(view.controls.settings()).result.to_dataframe()
+    lines = csv.splitlines()
+    assert len(lines) == len(full) + 1 and lines[0] == ",".join(full.columns)
+    assert lines[-1] == full.tail(1).to_csv(index=False, header=False).strip()
 
 
 def test_a_refused_value_changes_nothing_else(view):
@@ -399,7 +435,7 @@ def test_the_corrugation_scenario_shows_the_pinned_pinned_peak():
     # excited at speed / wavelength, about the pinned-pinned frequency, and resolved (no note)
     assert 27.0e-3 * pinned_pinned * 3.6 == pytest.approx(100.0, rel=0.02)
     assert f[np.argmax(psd)] == pytest.approx(pinned_pinned, rel=0.05)
-    assert state.resolution_notes(r) == []
+    assert outcome.notes == () and r.description["resolution"] == ()
     smooth = run_settings(SimulationControls(speed_kmh=100.0).settings()).result
     assert np.max(np.abs(r.rail_acceleration)) > 100 * np.max(np.abs(smooth.rail_acceleration))
 

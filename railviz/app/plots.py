@@ -1,14 +1,17 @@
 """The dashboard's figures: data of a run (and pinned runs) as series, drawn with Bokeh.
 
-:func:`figure_data` turns results into plain series (numpy, no drawing), so it can run in a
-worker thread and is easy to test. :class:`FigureSet` shows them in Bokeh figures the app
-builds itself: a new run with the same series (same names) goes into the figures' own
-``ColumnDataSource`` objects, so the browser keeps its figures and receives only new data; a
-change of the series (another train length, a pinned run, the x-axis) or of the style
-(presentation mode, legends) builds new figures and replaces the panes' objects. (HoloViews
-streams do the same but cost several times more on the server for seven figures.)
-Long histories are reduced to at most ``2 * MAX_BUCKETS`` points by keeping each bucket's
-minimum and maximum, so peaks survive the reduction; the CSV download has every step.
+:func:`run_series` reduces one run's Result to its plot-ready curves (:class:`RunSeries`, in
+the worker process that ran it); :func:`figure_data` arranges the curves of the run on display
+and the pinned runs into the figures' series (numpy, no drawing), easy to test.
+:class:`FigureSet` shows them in Bokeh figures the app builds itself: a new run with the same
+series (same names) goes into the figures' own ``ColumnDataSource`` objects, so the browser
+keeps its figures and receives only new data; a change of the series (another train length, a
+pinned run, the x-axis) or of the style (presentation mode, legends) builds new figures and
+replaces the panes' objects. (HoloViews streams, a ``DynamicMap`` with a ``Pipe`` per figure,
+do the same but cost the server about 0.3 s of CPU per run for the seven figures, against 2 ms
+here: see docs/dashboard.md.) Long histories are reduced to at most ``2 * MAX_BUCKETS`` points by
+keeping each bucket's minimum and maximum, so peaks survive the reduction; the CSV download has
+every step.
 """
 
 from __future__ import annotations
@@ -86,26 +89,85 @@ class FigureData:
     hlines: list = field(default_factory=list)  # [(value, label)]
     xdim: Axis = TIME
     log: bool = False
+    #: What the curves depend on, if known: a figure whose key equals the one on display is left
+    #: as it is (nothing sent, nothing redrawn).
+    key: tuple | None = None
 
     def signature(self) -> tuple:
         return (self.xdim.name, self.log, tuple(s.name for s in self.series), len(self.hlines))
 
 
-def decimate(x, y, max_buckets: int = MAX_BUCKETS):
-    """Reduce a curve to the minimum and maximum of ``max_buckets`` buckets (order kept)."""
-    x = np.asarray(x)
+def decimation_indices(y, max_buckets: int = MAX_BUCKETS) -> np.ndarray:
+    """Indices of the minimum and maximum of each of ``max_buckets`` buckets of ``y`` (sorted)."""
     y = np.asarray(y)
     n = y.size
     if n <= 2 * max_buckets:
-        return x, y
+        return np.arange(n)
     size = int(np.ceil(n / max_buckets))
     m = n // size * size
     blocks = y[:m].reshape(-1, size)
     offsets = np.arange(blocks.shape[0]) * size
     lo = blocks.argmin(axis=1) + offsets
     hi = blocks.argmax(axis=1) + offsets
-    idx = np.sort(np.concatenate([lo, hi, np.arange(m, n)]))
-    return x[idx], y[idx]
+    return np.sort(np.concatenate([lo, hi, np.arange(m, n)]))
+
+
+def decimate(x, y, max_buckets: int = MAX_BUCKETS):
+    """Reduce a curve to the minimum and maximum of ``max_buckets`` buckets (order kept)."""
+    idx = decimation_indices(y, max_buckets)
+    return np.asarray(x)[idx], np.asarray(y)[idx]
+
+
+@dataclass(frozen=True)
+class RunSeries:
+    """One run's curves reduced for plotting, in display units: what :func:`figure_data` needs.
+
+    A few hundred kB instead of the Result's 8 MB, so a worker process hands this (and the key
+    numbers) to the server rather than the Result. Each history is ``(time [s], position of the
+    first wheel [m], value)`` at the same decimated steps (:func:`decimation_indices`).
+    """
+
+    histories: dict  # rail_acceleration [m/s²], sleeper_acceleration [m/s²], rail_sleeper_force [kN], rail_displacement [mm]
+    forces: tuple  # per wheel: (time [s], first-wheel position [m], contact force [kN])
+    irregularity: dict  # wheel index -> (its position [m], irregularity under it [mm])
+    spectra: dict  # "rail", "sleeper" -> (frequency [Hz], acceleration PSD [(m/s²)²/Hz])
+    static_loads: tuple  # the distinct static wheel loads [kN]
+
+    @property
+    def n_wheels(self) -> int:
+        return len(self.forces)
+
+
+def _key_wheel(settings: dict, n_wheels: int) -> int:
+    """The wheel a pinned run shows: the flat wheel, else the first (0-based)."""
+    if settings.get("defect") == "wheel flat" and 1 <= settings.get("flat_wheel", 1) <= n_wheels:
+        return settings["flat_wheel"] - 1
+    return 0
+
+
+def run_series(result, settings: dict) -> RunSeries:
+    """The plot-ready curves of ``result`` (a railviz Result of ``settings``)."""
+    t = np.asarray(result.time)
+    front = np.asarray(result.wheel_position)[:, 0]
+
+    def history(y, scale=1.0):
+        y = np.asarray(y) / scale
+        idx = decimation_indices(y)
+        return t[idx], front[idx], y[idx]
+
+    histories = {"rail_acceleration": history(result.rail_acceleration),
+                 "sleeper_acceleration": history(result.sleeper_acceleration),
+                 "rail_sleeper_force": history(result.rail_sleeper_force, KN),
+                 "rail_displacement": history(result.rail_displacement, MM)}
+    force = np.asarray(result.contact_force)
+    forces = tuple(history(force[:, w], KN) for w in range(force.shape[1]))
+    irregularity = {w: decimate(np.asarray(result.wheel_position)[:, w], np.asarray(result.irregularity)[:, w] / MM)
+                    for w in sorted({0, _key_wheel(settings, force.shape[1])})}
+    cutoff = getattr(result, "filter_cutoff", None)
+    spectra = {"rail": acceleration_psd(t, result.rail_acceleration, cutoff),
+               "sleeper": acceleration_psd(t, result.sleeper_acceleration, cutoff)}
+    loads = tuple(float(v) for v in np.unique(np.round(np.asarray(result.static_wheel_loads) / KN, 2)))
+    return RunSeries(histories, forces, irregularity, spectra, loads)
 
 
 def acceleration_psd(t, acc, cutoff=None):
@@ -145,12 +207,15 @@ def _differing_labels(runs: list[RunOutcome]) -> list[str]:
     return labels
 
 
-def _key_wheel(run: RunOutcome) -> int:
-    s = run.settings
-    n = run.result.contact_force.shape[1]
-    if s.get("defect") == "wheel flat" and 1 <= s.get("flat_wheel", 1) <= n:
-        return s["flat_wheel"] - 1
-    return 0
+#: Settings that do not change the irregularity under the wheels along the track (only how
+#: densely it is sampled, or the response to it).
+_NOT_THE_PROFILE = {"speed_kmh", "dt_us", "filter_Hz", "initial", "rail_model", "n_modes",
+                    "rail_pad_stiffness_MN_m", "rail_pad_damping_kNs_m", "subgrade_stiffness_MN_m",
+                    "subgrade_damping_kNs_m"}
+
+
+def _profile_key(settings: dict) -> tuple:
+    return tuple(sorted((k, v) for k, v in settings.items() if k not in _NOT_THE_PROFILE))
 
 
 def figure_data(current: RunOutcome, pins=(), x_axis: str = "time") -> dict[str, FigureData]:
@@ -166,43 +231,40 @@ def figure_data(current: RunOutcome, pins=(), x_axis: str = "time") -> dict[str,
     data = {name: FigureData(xdim=FRONT if x_axis == "position" else TIME) for name in PLOT_NAMES}
     data["irregularity"] = FigureData(xdim=POSITION)
     data["spectra"] = FigureData(xdim=FREQUENCY, log=True)
+    data["irregularity"].key = tuple(_profile_key(run.settings) for run in runs)
+    position = x_axis == "position"
     for k, run in enumerate(runs):
-        r = run.result
-        t = np.asarray(r.time)
-        x = np.asarray(r.wheel_position)[:, 0] if x_axis == "position" else t
+        ser = run.series if run.series is not None else run_series(run.result, run.settings)
         pinned = k > 0
         tag = (f"pin {k}: {short[k]}" if pinned else (f"now: {short[0]}" if pins else ""))
         color = PIN_COLORS[(k - 1) % len(PIN_COLORS)] if pinned else CURRENT
         style = dict(color=color, dash="dashed" if pinned else "solid", width=1.2 if pinned else 1.4)
 
-        def add(name, y, scale=1.0, label=None, **kw):
-            xs, ys = decimate(x, np.asarray(y) / scale)
-            data[name].series.append(Series(label or tag or name.replace("_", " "), xs, ys, **{**style, **kw}))
+        def add(name, curve, label=None, **kw):
+            t, front, y = curve
+            data[name].series.append(Series(label or tag or name.replace("_", " "), front if position else t, y,
+                                            **{**style, **kw}))
 
-        add("rail_acceleration", r.rail_acceleration)
-        add("sleeper_acceleration", r.sleeper_acceleration, **({} if pinned else {"color": SLEEPER}))
-        add("rail_sleeper_force", r.rail_sleeper_force, KN)
-        add("rail_displacement", r.rail_displacement, MM)
-        force = np.asarray(r.contact_force)
+        add("rail_acceleration", ser.histories["rail_acceleration"])
+        add("sleeper_acceleration", ser.histories["sleeper_acceleration"], **({} if pinned else {"color": SLEEPER}))
+        add("rail_sleeper_force", ser.histories["rail_sleeper_force"])
+        add("rail_displacement", ser.histories["rail_displacement"])
+        key = _key_wheel(run.settings, ser.n_wheels)
         if pinned:
-            w = _key_wheel(run)
-            add("contact_force", force[:, w], KN, label=f"{tag} (wheel {w + 1})")
+            add("contact_force", ser.forces[key], label=f"{tag} (wheel {key + 1})")
         else:
-            for w in range(force.shape[1]):
-                add("contact_force", force[:, w], KN, label=f"wheel {w + 1}",
-                    color=WHEEL_COLORS[w % len(WHEEL_COLORS)])
-            for load in np.unique(np.round(np.asarray(r.static_wheel_loads) / KN, 2)):
-                data["contact_force"].hlines.append((float(load), "static wheel load"))
-        wheels = [0] if pinned else sorted({0, _key_wheel(run)})
-        for w in wheels:
-            xs, zs = decimate(np.asarray(r.wheel_position)[:, w], np.asarray(r.irregularity)[:, w] / MM)
+            for w, curve in enumerate(ser.forces):
+                add("contact_force", curve, label=f"wheel {w + 1}", color=WHEEL_COLORS[w % len(WHEEL_COLORS)])
+            data["contact_force"].hlines.extend((load, "static wheel load") for load in ser.static_loads)
+        for w in ([0] if pinned else sorted({0, key})):
+            xs, zs = ser.irregularity[w]
             label = f"{tag} (wheel {w + 1})" if pinned else f"under wheel {w + 1}"
             data["irregularity"].series.append(Series(label, xs, zs, **{
                 **style, **({} if pinned or w == 0 else {"color": SLEEPER})}))
-        for acc, part, col in ((r.rail_acceleration, "rail", CURRENT), (r.sleeper_acceleration, "sleeper", SLEEPER)):
+        for part, col in (("rail", CURRENT), ("sleeper", SLEEPER)):
             if pinned and part == "sleeper":
                 continue
-            f, p = acceleration_psd(t, acc, getattr(r, "filter_cutoff", None))
+            f, p = ser.spectra[part]
             name = f"{tag} ({part})" if pinned else (f"{part} {tag}".strip() if tag else part)
             data["spectra"].series.append(Series(name, f, p, **{**style, **({} if pinned else {"color": col})}))
     return data
@@ -228,20 +290,62 @@ class Style:
 
 
 def _columns(fig: FigureData, s: Series) -> dict:
-    return {fig.xdim.name: np.asarray(s.x, dtype=float), "y": np.asarray(s.y, dtype=float)}
+    # Single precision is far finer than a pixel and halves what goes to the browser.
+    return {fig.xdim.name: np.asarray(s.x, dtype=np.float32), "y": np.asarray(s.y, dtype=np.float32)}
+
+
+def _nice_step(span: float) -> float:
+    """The 1-2-5 number nearest above ``span / 10``: the rounding unit of an axis's ends."""
+    raw = span / 10.0
+    decade = 10.0 ** np.floor(np.log10(raw))
+    return float(decade * next(m for m in (1.0, 2.0, 5.0, 10.0) if m * decade >= raw * (1 - 1e-12)))
+
+
+def axis_bounds(values, log: bool = False, pad: float = 0.04) -> tuple[float, float]:
+    """Ends of an axis that shows every finite value of ``values``.
+
+    Linear: the values' range widened by ``pad`` of it on each side and rounded outwards to a
+    1-2-5 step of about a tenth of the range, so that the next run's axis (and its tick
+    labels) usually stays the same. Logarithmic: whole decades around the positive values.
+    """
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v) & (v > 0)] if log else v[np.isfinite(v)]
+    if v.size == 0:
+        return (1.0, 10.0) if log else (0.0, 1.0)
+    lo, hi = float(v.min()), float(v.max())
+    if log:
+        return float(10.0 ** np.floor(np.log10(lo))), float(10.0 ** np.ceil(np.log10(hi) - 1e-12))
+    span = hi - lo
+    if span <= 1e-12 * max(abs(lo), abs(hi), 1e-300):
+        span = abs(hi) or 1.0  # a flat line sits mid-axis
+        lo, hi = lo - span / 2, hi + span / 2
+    lo, hi = lo - pad * span, hi + pad * span
+    step = _nice_step(hi - lo)
+    # printed to 12 digits: whole multiples of the step, without binary round-off
+    return float(f"{np.floor(lo / step) * step:.12g}"), float(f"{np.ceil(hi / step) * step:.12g}")
+
+
+def _data_bounds(fig: FigureData) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(x ends, y ends) of a figure: x exactly the data's, y rounded (:func:`axis_bounds`)."""
+    xs = [np.asarray(s.x, dtype=float) for s in fig.series]
+    ys = [np.asarray(s.y, dtype=float) for s in fig.series] + [np.array([v for v, _ in fig.hlines])]
+    x = np.concatenate(xs) if xs else np.array([])
+    x = x[np.isfinite(x) & (x > 0)] if fig.log else x[np.isfinite(x)]
+    x_ends = (float(x.min()), float(x.max())) if x.size and x.max() > x.min() else axis_bounds(x, fig.log)
+    return x_ends, axis_bounds(np.concatenate(ys), fig.log)
 
 
 def _figure(name: str, fig: FigureData, style: Style, x_range):
     """One Bokeh figure with a data source per series; returns (figure, sources, spans)."""
-    from bokeh.models import ColumnDataSource, HoverTool, Legend, Span
+    from bokeh.models import ColumnDataSource, HoverTool, Legend, Range1d, Span
     from bokeh.plotting import figure
 
     ydim = VALUES[name]
-    kw = {"x_range": x_range} if x_range is not None else {}
     p = figure(title=TITLES[name], height=style.height, sizing_mode="stretch_width", min_width=320,
                x_axis_label=f"{fig.xdim.label} [{fig.xdim.unit}]", y_axis_label=f"{ydim.label} [{ydim.unit}]",
                x_axis_type="log" if fig.log else "linear", y_axis_type="log" if fig.log else "linear",
-               tools="pan,wheel_zoom,box_zoom,reset", toolbar_location="above", **kw)
+               x_range=x_range, y_range=Range1d(0.0, 1.0),
+               tools="pan,wheel_zoom,box_zoom,reset", toolbar_location="above")
     sources, renderers, items = [], [], []
     for s in fig.series:
         source = ColumnDataSource(_columns(fig, s))
@@ -276,10 +380,14 @@ class FigureSet:
 
     A figure whose series are the same as on display (same names, same style) gets the new
     data in its data sources (``ColumnDataSource.data``), so the browser keeps it and redraws
-    only the lines; the axes follow the data (``DataRange1d``). Only a figure whose series
-    changed (another number of wheels, a pinned run, the x-axis) or whose style changed is
-    built anew, its pane's object replaced. The time histories share one x-axis range:
-    zooming one zooms all.
+    only the lines. Only a figure whose series changed (another number of wheels, a pinned
+    run, the x-axis) or whose style changed is built anew, its pane's object replaced. The
+    time histories share one x-axis range: zooming one zooms all.
+
+    The axes' ranges are set here from the data (:func:`axis_bounds`), not computed in the
+    browser: the browser then sends no ranges back after each run, and rounded ends keep the
+    tick labels, so the browser need not lay a figure out again. A range the visitor zoomed or
+    panned is left as it is (its reset tool returns to the newest run's ends).
     """
 
     def __init__(self, pane_factory):
@@ -287,8 +395,12 @@ class FigureSet:
         self._sources: dict = {}
         self._spans: dict = {}
         self._signatures: dict = {}
+        self._figures: dict = {}
+        self._keys: dict = {}  # figure -> FigureData.key of the curves on display
+        self._ends: dict = {}  # id(range) -> the ends last set from the data
         self._style = None
         self._shared = None
+        self._shared_axis = None
         self.rebuilds = 0  # figures built anew (in-place updates do not count)
 
     def fits(self, data: dict[str, FigureData], style: Style) -> bool:
@@ -298,33 +410,63 @@ class FigureSet:
     def _fits(self, name: str, fig: FigureData) -> bool:
         return name in self._sources and self._signatures.get(name) == fig.signature()
 
+    def _set_range(self, rng, ends: tuple[float, float], fresh: bool = False) -> None:
+        """Move ``rng`` to ``ends`` unless the visitor zoomed or panned it since it was set."""
+        zoomed = not fresh and (rng.start, rng.end) != self._ends.get(id(rng), (rng.start, rng.end))
+        changes = {"reset_start": ends[0], "reset_end": ends[1]}
+        if not zoomed:
+            changes.update(start=ends[0], end=ends[1])
+        rng.update(**{k: v for k, v in changes.items() if getattr(rng, k) != v})
+        self._ends[id(rng)] = ends
+
     def show(self, data: dict[str, FigureData], style: Style) -> bool:
         """Show ``data``; True if it all went in place into the data sources, False if any
         figure was built anew."""
-        from bokeh.models import DataRange1d
+        from bokeh.models import Range1d
 
         if style != self._style:
             self._sources.clear()
             self._style = style
         time_axis = {data[name].xdim for name in PLOT_NAMES} & {TIME, FRONT}
-        if self._shared is None or self._shared_axis != time_axis:
-            self._shared, self._shared_axis = DataRange1d(), time_axis
+        fresh_shared = self._shared is None or self._shared_axis != time_axis
+        if fresh_shared:
+            self._shared, self._shared_axis = Range1d(0.0, 1.0), time_axis
             self._sources.clear()  # every time history joins the new shared range
         in_place = True
+        shared_x = []
         for name in PLOT_NAMES:
             fig = data[name]
+            x_ends, y_ends = _data_bounds(fig)
+            linked = fig.xdim in (TIME, FRONT)
+            if linked:
+                shared_x.append(x_ends)
             if self._fits(name, fig):
+                if fig.key is not None and fig.key == self._keys.get(name):
+                    continue  # the same curves (e.g. the profile after a change of speed)
+                self._keys[name] = fig.key
                 for source, s in zip(self._sources[name], fig.series):
                     source.data = _columns(fig, s)
                 for span, (value, _) in zip(self._spans[name], fig.hlines):
                     span.location = value
+                p = self._figures[name]
+                self._set_range(p.y_range, y_ends)
+                if not linked:
+                    self._set_range(p.x_range, x_ends)
                 continue
             in_place = False
             self.rebuilds += 1
-            linked = self._shared if fig.xdim in (TIME, FRONT) else None
-            p, self._sources[name], self._spans[name] = _figure(name, fig, style, linked)
+            p, self._sources[name], self._spans[name] = _figure(name, fig, style,
+                                                                self._shared if linked else Range1d(0.0, 1.0))
+            self._set_range(p.y_range, y_ends, fresh=True)
+            if not linked:
+                self._set_range(p.x_range, x_ends, fresh=True)
+            self._figures[name] = p
+            self._keys[name] = fig.key
             self._signatures[name] = fig.signature()
             self.panes[name].object = p
+        if shared_x:
+            ends = (min(e[0] for e in shared_x), max(e[1] for e in shared_x))
+            self._set_range(self._shared, ends, fresh=fresh_shared)
         return in_place
 
 

@@ -11,7 +11,9 @@ from __future__ import annotations
 import logging
 import signal
 import sys
+import threading
 import time
+from functools import partial
 from pathlib import Path
 
 import holoviews as hv
@@ -20,8 +22,8 @@ import panel as pn
 import railviz
 from railviz.app.pool import RunPool, get_pool, set_pool
 from railviz.app.sensitivity import SensitivityView
-from railviz.app.state import SIMULATION_PARAMETERS, RunBudget
-from railviz.app.view import SimulationView
+from railviz.app.state import SIMULATION_PARAMETERS, RunBudget, SimulationControls
+from railviz.app.view import SimulationView, prepare_figures
 
 __all__ = ["create_app", "serve", "TITLE", "DOCS"]
 
@@ -34,6 +36,9 @@ DOC_PAGES = {"The dashboard": "dashboard.md", "The model": "model.md", "Conventi
              "Python API": "api.md"}
 
 _STUDY_ROOT = None  # set by serve(); else RAILVIZ_STUDY_ROOT or ./studies
+
+
+_EXTENSIONS_FOR_ALL = False  # set once `railviz app` loaded the extensions for every session
 
 
 def _extensions():
@@ -70,7 +75,8 @@ def help_panel():
 def create_app(pool: RunPool | None = None, study_root=None):
     """Build one session's page: controls in the sidebar; simulation, compare and sweep,
     track receptance, sensitivity and help tabs."""
-    _extensions()
+    if not _EXTENSIONS_FOR_ALL:  # under `panel serve` each session loads them (0.1 s of a page)
+        _extensions()
     pool = pool or get_pool()
     if isinstance(pool, RunPool) and not pool.started:
         # Under `panel serve --warm` this runs before the first visitor: the kernels are loaded
@@ -83,6 +89,10 @@ def create_app(pool: RunPool | None = None, study_root=None):
         if problems:
             view.controls.notice = "Some values of the link were refused: " + " ".join(problems)
         pn.state.location.sync(view.controls, {name: name for name in SIMULATION_PARAMETERS})
+    # The default case (and any case run before) is in the pool's cache: the page is sent with
+    # its plots (in figures drawn ahead, if there are). Otherwise the run starts when the page
+    # has loaded.
+    shown = in_session and view.show_cached()
     sensitivity = SensitivityView(root=study_root or _STUDY_ROOT)
     # Every tab but the first is built when first opened: the first page carries only what it shows.
     later = [("Compare and sweep", view.compare_panel), ("Track receptance", lambda: view.receptance),
@@ -102,16 +112,33 @@ def create_app(pool: RunPool | None = None, study_root=None):
     template = pn.template.BootstrapTemplate(
         title=TITLE, sidebar=[view.controls_panel()], main=[tabs], sidebar_width=360,
         header_background="#1f5f8b",
+        # The page's own status line says when it computes; the template's indicator would
+        # change its CSS classes at every server callback, and each such change lays out
+        # the whole page again in the browser.
+        busy_indicator=None,
     )
-    # The default case (and any case run before) is in the pool's cache: the page is sent with
-    # its plots. Otherwise the run starts when the page has loaded.
-    if in_session and not view.show_cached():
+    if in_session and not shown:
         pn.state.onload(view.request)
     if in_session:
         pn.state.on_session_destroyed(lambda context: (view.close(), sensitivity.close()))
+        # A few seconds after this page has loaded: the browser may still be drawing it, and on
+        # a machine with few cores the server's work would slow that down.
+        pn.state.onload(partial(_prepare_next_page, pool, 3.0))
     template.view = view  # for tests and notebooks
     template.sensitivity = sensitivity
     return template
+
+
+def _prepare_next_page(pool, delay: float = 0.0) -> None:
+    """Draw the default case's figures for the next visitor in a thread, after ``delay`` [s]."""
+    outcome = pool.cached(SimulationControls().settings()) if hasattr(pool, "cached") else None
+
+    def prepare():
+        time.sleep(delay)
+        prepare_figures(outcome)
+
+    if outcome is not None:
+        threading.Thread(target=prepare, daemon=True, name="railviz-figures").start()
 
 
 def _warm_page() -> None:
@@ -146,14 +173,17 @@ def serve(port: int = 5006, address: str = "127.0.0.1", show: bool = False, work
     budget : RunBudget, optional
         Largest run a visitor may start.
     """
-    global _STUDY_ROOT
+    global _STUDY_ROOT, _EXTENSIONS_FOR_ALL
     _STUDY_ROOT = Path(study_root).expanduser().resolve() if study_root else None
+    _extensions()  # once for every session
+    _EXTENSIONS_FOR_ALL = True
     start = time.perf_counter()
     print(f"railviz app: starting {workers} worker process{'es' * (workers > 1)} and loading the compiled "
           "kernels…", flush=True)
     pool = RunPool(workers=workers, **({"budget": budget} if budget else {})).start(wait=True)
     set_pool(pool)
     _warm_page()
+    _prepare_next_page(pool)
     print(f"railviz app: ready in {time.perf_counter() - start:.1f} s; serving http://{address}:{port}/ "
           "(Ctrl-C stops)", flush=True)
     origins = [f"{address}:{port}", f"localhost:{port}", f"127.0.0.1:{port}", *allow_websocket_origin]

@@ -39,7 +39,7 @@ from railviz import irregularity as rv_irregularity
 from railviz import presets
 from railviz._validation import MAX_MODES, MAX_VEHICLES
 from railviz.parameters import SPEED
-from railviz.simulation import run_layout
+from railviz.simulation import STEPS_PER_WAVELENGTH, run_layout
 from railviz.units import KMH, KN, KN_S_PER_M, MM, MN_PER_M, US, m_s_to_kmh
 
 __all__ = [
@@ -138,10 +138,20 @@ def _nice_range(attribute: str, scale: float) -> tuple[float, float]:
 _DEFAULTS = _preset_display_values(DEFAULT_TRACK)
 _SOFT = {name: _nice_range(attr, scale) for name, (attr, scale) in TRACK_PARAMETERS.items()}
 
+
+def _track_number(name: str, label: str, doc: str) -> param.Number:
+    """A fastener or ground control: the default track's value, a slider over every preset's."""
+    low = 0.0 if "damping" in name else 1e-3  # a stiffness must stay positive, a damping may be 0
+    return param.Number(default=_DEFAULTS[name], bounds=(low, 1e6 if low else 1e5), softbounds=_SOFT[name],
+                        label=label, doc=doc)
+
 # Parameters whose change needs a new simulation.
+#: The rail models of :class:`railviz.Track` (``rail_model``), by their name in the sidebar.
+RAIL_MODELS = {"Euler–Bernoulli (the paper's)": "euler", "Timoshenko (shear, rotary inertia)": "timoshenko"}
+
 SIMULATION_PARAMETERS = [
     "vehicle", "n_vehicles", "track", "speed_kmh",
-    *TRACK_PARAMETERS,
+    *TRACK_PARAMETERS, "rail_model",
     "spectrum", "spectrum_class", "seed",
     "roughness", "roughness_level_dB", "roughness_shortest_mm",
     "corrugation", "corrugation_wavelength_mm", "corrugation_depth_um", "corrugation_length_m",
@@ -255,17 +265,29 @@ class SimulationInputs:
 
 @dataclass(frozen=True)
 class RunOutcome:
-    """What one run produced: a Result, or a message for the page saying why not."""
+    """What one run produced: a Result, or a message for the page saying why not.
+
+    A run from a worker process carries, instead of the Result (8 MB), its key numbers
+    (``summary``, as :func:`summarize` gives them) and its plot-ready curves (``series``,
+    :class:`railviz.app.plots.RunSeries`); :meth:`compact` makes that form.
+    """
 
     settings: dict  # the controls in display units, as run
-    result: Any = None  # railviz Result, None on error
+    result: Any = None  # railviz Result, None on error or in the compact form
     error: str | None = None
     elapsed: float = 0.0  # [s] wall time of building and running
     label: str = ""
+    notes: tuple = ()  # what the run cannot resolve, in the controls' units (resolution_notes)
+    summary: dict | None = None  # key numbers, {name: (value, unit)}
+    series: Any = None  # plot-ready curves (railviz.app.plots.RunSeries)
 
     @property
     def ok(self) -> bool:
-        return self.result is not None and self.error is None
+        return (self.result is not None or self.series is not None) and self.error is None
+
+    def compact(self, series) -> "RunOutcome":
+        """This successful run with its key numbers and ``series`` in place of the Result."""
+        return dataclasses.replace(self, result=None, summary=summarize(self), series=series)
 
 
 def _bounds_text(p: param.Parameter, unit: str) -> str:
@@ -308,24 +330,20 @@ class SimulationControls(param.Parameterized):
     speed_kmh = param.Number(
         default=90.0, bounds=(1.0, m_s_to_kmh(SPEED.high)), softbounds=(10.0, 400.0), step=5.0, label="Speed [km/h]",
         doc="Running speed; typical 60–160 km/h on a regional line, up to 300 km/h high speed.")
-    rail_pad_stiffness_MN_m = param.Number(
-        default=_DEFAULTS["rail_pad_stiffness_MN_m"], bounds=(1e-3, 1e6),
-        softbounds=_SOFT["rail_pad_stiffness_MN_m"], label="Fastener stiffness [MN/m]",
-        doc="How stiff the rail pad under each rail seat is; typical 100 MN/m (elastic pad) to "
-            "1000 MN/m (rigid fastening).")
-    rail_pad_damping_kNs_m = param.Number(
-        default=_DEFAULTS["rail_pad_damping_kNs_m"], bounds=(0.0, 1e5),
-        softbounds=_SOFT["rail_pad_damping_kNs_m"], label="Fastener damping [kN·s/m]",
-        doc="How much the rail pad dissipates; typical 20–80 kN·s/m.")
-    subgrade_stiffness_MN_m = param.Number(
-        default=_DEFAULTS["subgrade_stiffness_MN_m"], bounds=(1e-3, 1e6),
-        softbounds=_SOFT["subgrade_stiffness_MN_m"], label="Ground stiffness [MN/m]",
-        doc="Stiffness of the ground under one sleeper; typical 50–100 MN/m for clay, 200–300 MN/m "
-            "for a stiff sand.")
-    subgrade_damping_kNs_m = param.Number(
-        default=_DEFAULTS["subgrade_damping_kNs_m"], bounds=(0.0, 1e5),
-        softbounds=_SOFT["subgrade_damping_kNs_m"], label="Ground damping [kN·s/m]",
-        doc="How much the ground under one sleeper dissipates; typical 30–90 kN·s/m.")
+    rail_pad_stiffness_MN_m = _track_number(
+        "rail_pad_stiffness_MN_m", "Fastener stiffness [MN/m]",
+        "How stiff the rail pad under each rail seat is; typical 100 MN/m (elastic pad) to 1000 MN/m "
+        "(rigid fastening).")
+    rail_pad_damping_kNs_m = _track_number(
+        "rail_pad_damping_kNs_m", "Fastener damping [kN·s/m]",
+        "How much the rail pad dissipates; typical 20–80 kN·s/m.")
+    subgrade_stiffness_MN_m = _track_number(
+        "subgrade_stiffness_MN_m", "Ground stiffness [MN/m]",
+        "Stiffness of the ground under one sleeper; typical 50–100 MN/m for clay, 200–300 MN/m for a "
+        "stiff sand.")
+    subgrade_damping_kNs_m = _track_number(
+        "subgrade_damping_kNs_m", "Ground damping [kN·s/m]",
+        "How much the ground under one sleeper dissipates; typical 30–90 kN·s/m.")
     # irregularity
     spectrum = param.Selector(
         default=_DEFAULT_FAMILY,
@@ -349,6 +367,8 @@ class SimulationControls(param.Parameterized):
         doc="Fine unevenness of the rail head, wavelengths from a few millimetres to 40 cm, the kind "
             "measured for rolling noise: off, or the roughness limit of the standard pass-by noise test "
             "track (a smooth, well-ground rail). It makes the rail ring at hundreds of hertz.")
+    # The number controls below look alike on purpose: each declaration is the one place that
+    # holds its control's range, slider span, step, unit and help text.
     roughness_level_dB = param.Number(
         default=0.0, bounds=(-40.0, 40.0), softbounds=(-20.0, 30.0), step=1.0,
         label="Roughness above the limit [dB]",
@@ -364,6 +384,7 @@ class SimulationControls(param.Parameterized):
         default=OFF, objects=CORRUGATION, label="Rail corrugation",
         doc="A regular wave worn into the rail head: off, along the whole track (periodic), or over a "
             "stretch of it (isolated).")
+    # (alike on purpose, as the roughness controls above: one declaration per control)
     corrugation_wavelength_mm = param.Number(
         default=50.0, bounds=(5.0, 2000.0), softbounds=(10.0, 300.0), step=1.0,
         label="Corrugation wavelength [mm]",
@@ -420,6 +441,11 @@ class SimulationControls(param.Parameterized):
         doc="The rail, sleeper and wheel accelerations are low-pass filtered at this frequency, as a "
             "measuring chain is; typical 500 Hz for track dynamics, 2000–5000 Hz to see the pinned–pinned "
             "resonance near 1 kHz. It must stay below half the sampling rate (5000 Hz at 100 µs).")
+    rail_model = param.Selector(
+        default="euler", objects=RAIL_MODELS, label="Rail model",
+        doc="How the rail bends: as an Euler–Bernoulli beam (the paper's), or as a Timoshenko beam, "
+            "which adds shear deformation and rotary inertia; they differ above about 500 Hz (the "
+            "pinned–pinned resonance is lower with Timoshenko).")
     initial = param.Selector(default="static", objects=["static", "rest"], label="Initial state",
                              doc="'static': start with the train resting on the deflected track; "
                                  "'rest': start undeformed, as the paper did (a start-up transient).")
@@ -543,6 +569,8 @@ def describe_settings(settings: dict) -> str:
     elif settings["defect"] == "wheel flat":
         irr += f" + flat {settings['flat_depth_mm']:g} mm on wheel {settings['flat_wheel']}"
     text = f"{train} on {settings['track']} at {settings['speed_kmh']:g} km/h, {irr}"
+    if settings.get("rail_model", "euler") != "euler":
+        text += f", {settings['rail_model'].capitalize()} rail"
     changed = [k for k, v in _preset_display_values(settings["track"]).items()
                if k in TRACK_PARAMETERS and not math.isclose(settings[k], v)]
     for k in changed:
@@ -566,7 +594,8 @@ def _train_and_track(s: dict):
     shown = _preset_display_values(s["track"])
     changes = {attr: float(s[name]) * scale for name, (attr, scale) in TRACK_PARAMETERS.items()
                if not math.isclose(float(s[name]), shown[name], rel_tol=1e-12)}  # else the exact preset
-    track = dataclasses.replace(preset, mode_count=int(s["n_modes"]), **changes)
+    track = dataclasses.replace(preset, mode_count=int(s["n_modes"]),
+                                rail_model=s.get("rail_model", preset.rail_model), **changes)
     if train.n_vehicles > 1:  # a train runs on the same build-up, lengthened (as simulate does)
         track = railviz.fit_track(track, train)  # every wheel passes mid-track
     return train, track
@@ -701,32 +730,50 @@ def run_settings(settings: dict, callback=None, budget: RunBudget | None = None)
         error = f"The simulation failed ({type(exc).__name__})."
     else:
         return RunOutcome(settings=dict(settings), result=result, elapsed=time.perf_counter() - start,
-                          label=label)
+                          label=label, notes=tuple(resolution_notes(inputs, result.filter_cutoff)))
     return RunOutcome(settings=dict(settings), error=error, elapsed=time.perf_counter() - start, label=label)
 
 
 # --- what the run cannot resolve ------------------------------------------------------------------
-_DT_IS = re.compile(r"\bdt = ([-+0-9.eE]+) s")
-_DT_AT_MOST = re.compile(r"\buse dt <= ([-+0-9.eE]+) s")
-
-
-def resolution_notes(result) -> list[str]:
+def resolution_notes(inputs: SimulationInputs, filter_cutoff: float | None) -> list[str]:
     """What the time step, the rail modes or the filter of a run cannot resolve of its
-    irregularity's band (``Result.description["resolution"]``), in the controls' units (µs)."""
+    irregularity's band, in the controls' units (µs, mm, Hz).
+
+    Made from railviz's own numbers, not from its sentences: the highest frequency the band
+    excites (:func:`railviz.irregularity.excitation_frequency`, speed ÷ shortest wavelength),
+    the steps per period a run needs (``railviz.simulation.STEPS_PER_WAVELENGTH``), the highest
+    rail mode (:func:`railviz.rail_modes`) and the acceleration filter ``filter_cutoff`` [Hz]
+    (None: unfiltered). The checks are those of ``Result.description["resolution"]``, which
+    says the same in SI units.
+    """
+    irregularity = inputs.irregularity
+    f_max = rv_irregularity.excitation_frequency(irregularity, inputs.speed) if irregularity is not None else 0.0
+    if f_max == 0.0:
+        return []
+    dt = float(inputs.options["dt"])
+    where = (f"The shortest wavelength of the irregularity, {irregularity.shortest_wavelength / MM:.3g} mm, "
+             f"excites {f_max:.4g} Hz at {m_s_to_kmh(inputs.speed):.4g} km/h")
     notes = []
-    for note in (result.description or {}).get("resolution", ()):
-        note = _DT_AT_MOST.sub(lambda m: f"use a time step of at most {math.floor(float(m.group(1)) / US):g} µs",
-                               note)
-        note = _DT_IS.sub(lambda m: f"a time step of {float(m.group(1)) / US:g} µs", note)
-        note = note.replace("raise the filter", "raise the acceleration filter (Advanced)").replace(
-            "use more rail modes", "use more rail modes (Advanced)")
-        notes.append(note[:1].upper() + note[1:] + ("" if note.endswith(".") else "."))
+    dt_needed = 1.0 / (STEPS_PER_WAVELENGTH * f_max)
+    if dt > dt_needed * (1.0 + 1e-9):
+        notes.append(f"{where}: a time step of {dt / US:g} µs gives {1.0 / (dt * f_max):.2g} steps per period "
+                     f"(needs {STEPS_PER_WAVELENGTH}); use a time step of at most {math.floor(dt_needed / US):g} "
+                     "µs or leave the shorter wavelengths out.")
+    highest_mode = float(np.max(railviz.rail_modes(inputs.track).angular_frequency)) / (2.0 * math.pi)
+    if highest_mode < f_max:
+        notes.append(f"{where}, but the highest rail mode is at {highest_mode:.4g} Hz: use more rail modes "
+                     "(Advanced) or leave the shorter wavelengths out.")
+    if filter_cutoff is not None and float(filter_cutoff) < f_max:
+        notes.append(f"{where}, above the {float(filter_cutoff):g} Hz acceleration filter: raise the acceleration "
+                     "filter (Advanced) to see the whole band.")
     return notes
 
 
 # --- key numbers ----------------------------------------------------------------------------------
 def summarize(outcome: RunOutcome) -> dict[str, tuple[Any, str]]:
     """Key numbers of a successful run, in display units: {name: (value, unit)}."""
+    if outcome.summary is not None:
+        return outcome.summary
     r = outcome.result
     force = np.asarray(r.contact_force)
     loads = np.asarray(r.static_wheel_loads, dtype=float)

@@ -20,19 +20,20 @@ from functools import partial
 import pandas as pd
 import panel as pn
 import param
+from bokeh.document.events import ModelChangedEvent
 
 from railviz.app import export, worker
 from railviz.app.plots import MAX_PINS, X_AXES, FigureSet, Style, figure_data, png_of
 from railviz.app.scenarios import SCENARIOS, scenario_names
 from railviz.app.state import (
     DEFAULT_BUDGET, NO_IRREGULARITY, OFF, SIMULATION_PARAMETERS, RunOutcome, SimulationControls,
-    describe_settings, resolution_notes, summarize, unused_parameters,
+    describe_settings, summarize, unused_parameters,
 )
 from railviz.app.receptance import ReceptanceView
 from railviz.app.sweep import SweepView
-from railviz.app.widgets import PRIMARY, Field, button
+from railviz.app.widgets import PRIMARY, Field, button, slider_parameter
 
-__all__ = ["SimulationView", "LocalPool", "summary_html"]
+__all__ = ["SimulationView", "LocalPool", "summary_html", "prepare_figures"]
 
 log = logging.getLogger("railviz.app")
 NO_SCENARIO = "(choose a scenario)"
@@ -115,6 +116,10 @@ class _Fields(dict):
             field.set_large(large)
 
 
+#: Shown before the status while a computation is in progress.
+BUSY_MARK = ("<span class='rv-busy' title='computing' style='display:inline-block;width:0.7em;height:0.7em;"
+             "border-radius:50%;background:#e8a317;margin-right:0.45em'></span>")
+
 #: Larger fonts of the sidebar in presentation mode: Bokeh's widgets read --bokeh-font-size.
 PRESENTATION_CSS = ":host { --bokeh-font-size: 16px; font-size: 16px; }"
 
@@ -155,12 +160,13 @@ class SimulationView(pn.viewable.Viewer):
         self._lock = threading.Lock()
         self._doc = pn.state.curdoc if (pn.state.curdoc and pn.state.curdoc.session_context) else None
         self._data = None
-        self.figures = FigureSet(lambda name: pn.pane.Bokeh(
-            None, sizing_mode="stretch_width", min_width=360, css_classes=["rv-plot", f"rv-plot-{name}"],
-            styles={"flex": "1 1 560px"}))
+        self._table_shown = False  # the pins table is filled once its tab is built
+        self.figures = FigureSet(_plot_pane)
         self.sweep = SweepView(self.controls, pool, self.session, self.schedule)
         self.receptance = ReceptanceView(self.controls, pool, self.session, self.schedule)
         self.controls.param.watch(self._on_controls, SIMULATION_PARAMETERS)
+        if self._doc is not None:
+            self._doc.on_change(self._on_document_change)
         self.param.watch(self._redraw, ["x_axis", "presentation", "legends", "pins"])
         self._build_widgets()
 
@@ -174,6 +180,19 @@ class SimulationView(pn.viewable.Viewer):
             self._doc.add_next_tick_callback(partial(fn, *args))
         except Exception:  # noqa: BLE001 - the session was closed meanwhile
             pass
+
+    def _on_document_change(self, event) -> None:
+        """A slider let go (or stepped by a key) in the browser: take its value at once.
+
+        Panel hands a widget's new value to Python some 50 ms after the browser sent it (to
+        merge quick successive changes); the document has it at once. The same value arriving
+        later through the widget then changes nothing.
+        """
+        if not isinstance(event, ModelChangedEvent) or event.attr != "value_throttled":
+            return
+        name = slider_parameter(getattr(event.model, "css_classes", None))
+        if name is not None and name in self._fields and event.new is not None:
+            self.schedule(self._fields[name].submit, event.new)
 
     # -- computation -----------------------------------------------------------------------------
     def _on_controls(self, *events):
@@ -189,8 +208,7 @@ class SimulationView(pn.viewable.Viewer):
             self._generation += 1
             generation = self._generation
         settings = self.controls.settings()
-        self.busy = True
-        self.status = "Computing…"
+        self.param.update(busy=True, status="Computing…")  # one redraw of the status line
         state = self.pool.submit(self.session, "run", settings, partial(self._delivered, generation))
         if state == "cached":
             self._cached_generation = generation
@@ -226,28 +244,28 @@ class SimulationView(pn.viewable.Viewer):
                 self._data = data
                 self.figures.show(data, self.style)
                 self._summary.object = summary_html(outcome)
-                self._table.object = pins_table([outcome, *self.pins])
+                self._update_table()
                 for download in self._downloads:
                     download.disabled = False
                 self._csv_download.filename = export.file_stem(outcome.settings) + ".csv"
-                notes = resolution_notes(outcome.result)
+                notes = outcome.notes
                 self._resolution.object = "".join(f"<div class='rv-resolution-text'>{html.escape(n)}</div>"
                                                   for n in notes)
                 self._resolution.visible = bool(notes)
                 self.error = ""
-                solver = outcome.result.report.wall_time
+                solver = summarize(outcome)["Solver run time"][0]
                 drawing = f"drawing {time.perf_counter() - start:.2f} s on the server"
-                self.status = (f"Shown from the server's finished runs; {drawing}." if generation == self._cached_generation
-                               else f"Updated: solver {solver:.2f} s, {drawing}.")
+                status = (f"Shown from the server's finished runs; {drawing}." if generation == self._cached_generation
+                          else f"Updated: solver {solver:.2f} s, {drawing}.")
             else:
                 self.error = outcome.error or "Unknown error"
-                self.status = ("Last change failed; the plots show the last valid run." if self.shown
-                               else "No valid run yet.")
+                status = ("Last change failed; the plots show the last valid run." if self.shown
+                          else "No valid run yet.")
             self._error.object = html.escape(self.error)
             self._error.visible = bool(self.error)
             self._dt_note.object = self._dt_text()
             self.runs += 1
-            self.busy = False
+            self.param.update(status=status, busy=False)  # one redraw of the status line
 
     @property
     def style(self) -> Style:
@@ -259,7 +277,7 @@ class SimulationView(pn.viewable.Viewer):
         self._data = figure_data(self.shown, self.pins, X_AXES[self.x_axis])
         with pn.io.hold(self._doc, freeze=not self.figures.fits(self._data, self.style)):
             self.figures.show(self._data, self.style)
-            self._table.object = pins_table([self.shown, *self.pins])
+            self._update_table()
             self._pin_note.object = self._pins_text()
 
     # -- pins and scenarios ----------------------------------------------------------------------
@@ -273,6 +291,11 @@ class SimulationView(pn.viewable.Viewer):
     def clear_pins(self):
         """Remove every pinned run."""
         self.pins = []
+
+    def _update_table(self) -> None:
+        # Only once the tab that shows it is built: a table nobody sees costs each run.
+        if self._table_shown and self.shown is not None:
+            self._table.object = pins_table([self.shown, *self.pins])
 
     def _pins_text(self) -> str:
         if not self.pins:
@@ -312,12 +335,21 @@ class SimulationView(pn.viewable.Viewer):
 
     # -- downloads -------------------------------------------------------------------------------
     def _csv(self):
+        """Every step of the run on display: its Result, or the worker's (which kept it)."""
         if self.shown is None:
             return io.StringIO("")
-        buffer = io.StringIO()
-        self.shown.result.to_dataframe().to_csv(buffer, index=False)
-        buffer.seek(0)
-        return buffer
+        if self.shown.result is not None:
+            return io.StringIO(self.shown.result.to_dataframe().to_csv(index=False))
+        done, box = threading.Event(), {}
+
+        def got(text):
+            box["text"] = text
+            done.set()
+
+        self.pool.submit(self.session, "csv", self.shown.settings, got, function=worker.csv_job, cancel_running=False)
+        done.wait(self.pool.budget.max_seconds + 10.0)
+        text = box.get("text")
+        return io.StringIO(text if isinstance(text, str) else "")
 
     def caption(self) -> str:
         """The settings of the run on display (and of the pins), for figure captions."""
@@ -360,8 +392,6 @@ class SimulationView(pn.viewable.Viewer):
                                          sizing_mode="stretch_width")
         self._status = pn.pane.HTML("", css_classes=["rv-status"], sizing_mode="stretch_width",
                                     styles={"font-size": "0.85em"})
-        self._spinner = pn.indicators.LoadingSpinner(value=False, size=24, width=24, height=24,
-                                                     css_classes=["rv-spinner"])
         self._csv_download = pn.widgets.FileDownload(callback=self._csv, filename="railviz_result.csv",
                                                      label="Results (CSV)", **PRIMARY, disabled=True,
                                                      css_classes=["rv-download"])
@@ -386,9 +416,12 @@ class SimulationView(pn.viewable.Viewer):
 
     @param.depends("busy", "status", watch=True)
     def _show_busy(self):
-        self._spinner.value = self.busy
+        # The busy mark is text in the status pane, not a spinner widget: a change of a
+        # widget's CSS classes makes the browser lay out the whole page again (every figure),
+        # a change of a pane's text does not; and a still mark costs no redrawing meanwhile.
+        mark = BUSY_MARK if self.busy else ""
         self._status.object = (f"<div class='rv-status-text' data-busy='{int(self.busy)}'>"
-                               f"{html.escape(self.status)}</div>")
+                               f"{mark}{html.escape(self.status)}</div>")
 
     def _group(self, names, shown=True, **kw):
         """A column of fields, built the first time it is shown."""
@@ -408,7 +441,7 @@ class SimulationView(pn.viewable.Viewer):
         def fill(*_):  # built when first opened
             if not card.collapsed and not card.objects:
                 card.objects = [self._fields["dt_us"], self._dt_note, self._fields["n_modes"],
-                                self._fields["filter_Hz"], self._fields["initial"],
+                                self._fields["rail_model"], self._fields["filter_Hz"], self._fields["initial"],
                                 pn.pane.Markdown(budget.describe(), styles={"font-size": "0.85em"},
                                                  css_classes=["rv-budget"])]
 
@@ -442,7 +475,7 @@ class SimulationView(pn.viewable.Viewer):
         c.param.watch(visibility, ["defect", "spectrum", "roughness", "corrugation"])
         budget = getattr(self.pool, "budget", DEFAULT_BUDGET)
         self._sidebar = pn.Column(
-            pn.Row(self._spinner, self._status, sizing_mode="stretch_width"),
+            self._status,
             pn.widgets.Select.from_param(self.param.scenario, sizing_mode="stretch_width", css_classes=["rv-scenario"]),
             "#### Vehicle and track",
             f["vehicle"], f["n_vehicles"], f["track"], f["speed_kmh"],
@@ -473,11 +506,17 @@ class SimulationView(pn.viewable.Viewer):
 
     def show_cached(self) -> bool:
         """Show the pool's finished run of the current settings at once, if it has one (the
-        first page then arrives with its plots); False if it has none."""
+        first page then arrives with its plots); False if it has none.
+
+        Call it before :meth:`results_panel`: figures drawn ahead for this run
+        (:func:`prepare_figures`) are then taken as they are.
+        """
         cached = getattr(self.pool, "cached", None)
         outcome = cached(self.controls.settings()) if cached is not None else None
         if outcome is None:
             return False
+        if not self.pins and self.x_axis == "time" and self.style == Style():
+            self.figures = _take_figures(outcome) or self.figures
         with self._lock:
             self._generation += 1
             generation = self._cached_generation = self._generation
@@ -503,6 +542,8 @@ class SimulationView(pn.viewable.Viewer):
 
     def compare_panel(self):
         """Pinned runs (table of key numbers) and the sweep."""
+        self._table_shown = True
+        self._update_table()
         return pn.Column(
             "### Pinned runs",
             self._pin_note, pn.Row(*self._pin_buttons()), self._table,
@@ -511,6 +552,36 @@ class SimulationView(pn.viewable.Viewer):
     def __panel__(self):
         return pn.Row(pn.Column(self.controls_panel(), width=340), self.results_panel(),
                       sizing_mode="stretch_width")
+
+
+def _plot_pane(name: str) -> pn.pane.Bokeh:
+    return pn.pane.Bokeh(None, sizing_mode="stretch_width", min_width=360, css_classes=["rv-plot", f"rv-plot-{name}"],
+                         styles={"flex": "1 1 560px"})
+
+
+# Figures drawn ahead for the next page: building seven Bokeh figures is a good part of what a
+# new page costs the server, and it can be done before the visitor asks, off the page's path.
+_SPARE: dict = {}  # settings key -> FigureSet with that run drawn, default style, no pins
+_SPARE_LOCK = threading.Lock()
+
+
+def _key(settings: dict) -> tuple:
+    return tuple(sorted(settings.items()))
+
+
+def prepare_figures(outcome: RunOutcome) -> None:
+    """Draw ``outcome`` (a successful run) into new figures kept for the next page that
+    opens on its settings (see :meth:`SimulationView.show_cached`)."""
+    figures = FigureSet(_plot_pane)
+    figures.show(figure_data(outcome), Style())
+    with _SPARE_LOCK:
+        _SPARE.clear()  # one page ahead is enough
+        _SPARE[_key(outcome.settings)] = figures
+
+
+def _take_figures(outcome: RunOutcome) -> FigureSet | None:
+    with _SPARE_LOCK:
+        return _SPARE.pop(_key(outcome.settings), None)
 
 
 def _track_values(track: str) -> dict:
