@@ -2,10 +2,21 @@
 
 import argparse
 
+import pandas as pd
 import pytest
 
 from railviz import cli
-from railviz.sensitivity import DYNAMIC_OUTPUTS, _cli, load_precomputed
+from railviz.sensitivity import (
+    DYNAMIC_OUTPUTS,
+    SOBOL_ESTIMATORS,
+    _cli,
+    load_precomputed,
+    load_simulator_precomputed,
+    report,
+    simulator,
+    simulator_sobol,
+)
+from railviz.sensitivity.simulator import SIMULATOR_OUTPUTS
 from railviz.testing import synthetic_study_table
 
 
@@ -115,3 +126,111 @@ def test_cli_table_without_study_columns_exit_2(tmp_path, capsys):
     (d / "results.csv").write_text("case_id,status\na,ok\n")
     assert _run(["sensitivity", str(d), "--out", str(tmp_path / "x"), "--no-progress"]) == 2
     assert "lacks the column" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------------------------
+# Sobol indices on the simulator from the command line: --simulator-sobol-from, --estimator
+# --------------------------------------------------------------------------------------------
+def _speed_alone(case):
+    """Stands in for the simulator: every output is a multiple of the speed alone."""
+    speed = case.inputs()["speed_m_s"]
+    return {name: speed * (k + 1) for k, name in enumerate(SIMULATOR_OUTPUTS)}
+
+
+@pytest.fixture(scope="module")
+def sobol_folder(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("sobol") / "runs"
+    simulator_sobol(folder, 32, seed=0, n_jobs=1, progress=False, evaluate=_speed_alone,
+                    num_resamples=100)
+    return folder
+
+
+def _tree(folder):
+    return {p: p.stat().st_mtime_ns for p in folder.rglob("*")}
+
+
+def _speed_rows(out):
+    df = pd.read_csv(out / "sobol_simulator.csv")
+    return df[df["input"] == "speed_m_s"].set_index(["output", "index"])
+
+
+def test_cli_estimator_reaches_the_simulator_indices(sobol_folder, tmp_path, capsys):
+    before = _tree(sobol_folder)
+    common = ["sensitivity", "--no-ann", "--no-factorial", "--no-plots", "--no-progress",
+              "--simulator-sobol-from", str(sobol_folder)]
+    assert cli.main([*common, "--out", str(tmp_path / "ratio")]) == 0
+    assert cli.main([*common, "--out", str(tmp_path / "salt"), "--estimator", "saltelli"]) == 0
+    printed = capsys.readouterr()
+    assert printed.err == "" and "ratio estimators, N = 32" in printed.out
+    # speed drives every output alone: the ratio estimators give exactly 1 with no scatter,
+    # SALib's estimators scatter about 1 (their variance comes from other runs)
+    ratio, salt = _speed_rows(tmp_path / "ratio"), _speed_rows(tmp_path / "salt")
+    assert (ratio["estimate"] == 1.0).all() and (ratio["half_width"] == 0.0).all()
+    assert (salt.xs("S1", level="index")["half_width"] > 0.0).all()
+    summary = pd.read_csv(tmp_path / "salt" / "sobol_simulator_summary.csv")
+    assert set(summary["estimator"]) == {"saltelli"}
+    assert set(summary["output"]) == set(DYNAMIC_OUTPUTS)  # the default --outputs
+    assert _tree(sobol_folder) == before  # the folder is read, never written
+
+
+def test_cli_write_package_data_writes_every_output_of_the_simulator_folder(
+        sobol_folder, tmp_path, monkeypatch, capsys):
+    shipped_ann = tmp_path / "pkg" / "sensitivity_paper.csv"
+    shipped_sobol = tmp_path / "pkg" / "sobol_simulator_paper.csv"
+    monkeypatch.setattr(report, "PRECOMPUTED_PATH", shipped_ann)
+    monkeypatch.setattr(simulator, "SIMULATOR_PRECOMPUTED_PATH", shipped_sobol)
+    code = cli.main(["sensitivity", "--out", str(tmp_path / "o"), "--no-ann", "--no-factorial",
+                     "--no-plots", "--no-progress", "--outputs", "absolute",
+                     "--simulator-sobol-from", str(sobol_folder), "--write-package-data"])
+    assert code == 0
+    assert f"wrote {shipped_sobol}" in capsys.readouterr().out
+    table = load_simulator_precomputed(shipped_sobol)
+    assert set(table["output"]) == set(SIMULATOR_OUTPUTS)  # both sets, whatever --outputs says
+    assert set(table["n_base"]) == {32}
+    assert not shipped_ann.exists()  # the ANN table is never written without the ANN
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--estimator", "jansen"], "invalid choice: 'jansen'"),
+    (["--simulator-sobol", "4", "--simulator-sobol-from", "x"], "not allowed with argument"),
+])
+def test_cli_bad_sobol_options_are_usage_errors(study_dir, tmp_path, capsys, argv, message):
+    with pytest.raises(SystemExit) as info:
+        cli.main(["sensitivity", str(study_dir), "--out", str(tmp_path / "x"), *argv])
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and message in err and "Traceback" not in err
+    if "jansen" in argv:
+        assert all(name in err for name in SOBOL_ESTIMATORS)
+    assert not (tmp_path / "x").exists()
+
+
+def test_cli_help_gives_the_estimator_and_its_default(capsys):
+    with pytest.raises(SystemExit):
+        cli.main(["sensitivity", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--estimator {ratio,janon,martinez,saltelli}" in text
+    assert "'ratio' (default" in text and "--seed S" in text and "default: 0" in text
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--write-package-data", "--no-calibration"], "needs the ANN with its calibration"),
+    (["--write-package-data", "--no-factorial"], "not --no-factorial"),
+    (["--simulator-sobol-from", "{tmp}"], "is not a simulator-Sobol folder"),
+    (["--no-ann", "--no-factorial"], "nothing to do"),
+])
+def test_cli_refused_combinations_write_nothing(study_dir, tmp_path, monkeypatch, capsys, argv,
+                                                message):
+    monkeypatch.setattr(report, "PRECOMPUTED_PATH", tmp_path / "pkg" / "a.csv")
+    monkeypatch.setattr(simulator, "SIMULATOR_PRECOMPUTED_PATH", tmp_path / "pkg" / "b.csv")
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    code = cli.main(["sensitivity", str(study_dir), "--out", str(tmp_path / "x"), *argv])
+    err = capsys.readouterr().err
+    assert code == 2 and err.startswith("railviz: error:") and message in err
+    assert err.count("\n") == 1
+    assert not (tmp_path / "x").exists() and not (tmp_path / "pkg").exists()
+
+
+def test_cli_needs_a_study_for_the_ann_and_factorial(tmp_path, capsys):
+    assert cli.main(["sensitivity", "--out", str(tmp_path / "x"), "--no-ann"]) == 2
+    assert "STUDY_DIR is needed" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()

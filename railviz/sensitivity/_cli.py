@@ -1,6 +1,8 @@
 """``railviz sensitivity STUDY_DIR --out DIR``: the sensitivity analyses of a finished study.
 
-Registered into ``railviz.cli`` by :func:`register`. Writes into ``DIR``:
+Registered into ``railviz.cli`` by :func:`register`. ``railviz sensitivity --out DIR --no-ann
+--no-factorial --simulator-sobol-from FOLDER [--write-package-data]`` only reads the simulator
+Sobol indices of a finished folder (and writes the shipped table). Writes into ``DIR``:
 
 - ``ann_contributions.csv``, ``ann_factors.csv``, ``ann_groups.csv``, ``ann_summary.csv``,
   ``ann_networks.csv`` -- the paper's method (Garson in both forms and Olden);
@@ -8,10 +10,15 @@ Registered into ``railviz.cli`` by :func:`register`. Writes into ``DIR``:
   synthetic responses with known drivers and on permuted outputs (unless ``--no-calibration``);
 - ``sobol_factorial.csv`` (+ ``_summary``) -- exact indices of the factorial's factors;
 - ``sobol_simulator.csv`` (+ ``_summary``, ``_samples``) with ``--simulator-sobol N``, whose
-  runs are a resumable study in ``DIR/simulator_sobol_study`` (rerun the command to resume);
+  runs are a resumable study in ``DIR/simulator_sobol_study`` (rerun the command to resume;
+  locally, or on Dask with ``--scheduler``/``--local-cluster``), or with
+  ``--simulator-sobol-from FOLDER`` (a finished folder, read only); ``--estimator`` chooses
+  the estimators;
 - ``comparison_*.csv``, ``agreement_*.csv``, ``paper_comparison.csv``, ``report.md``;
 - ``sensitivity.csv`` -- all tables in one tidy file (the format of the package's
-  ``railviz/data/sensitivity_paper.csv``; ``--write-package-data`` writes it there too);
+  ``railviz/data/sensitivity_paper.csv``; ``--write-package-data`` writes the ANN and
+  factorial tables there, and the simulator's, every output of its folder, to
+  ``railviz/data/sobol_simulator_paper.csv``);
 - ``plots/*.html`` (inline JavaScript, open offline) and ``plots/*.png``, unless ``--no-plots``.
 
 Bad input prints one line ``railviz: error: ...`` and returns exit status 2. An output whose
@@ -32,8 +39,13 @@ from ._trainer import MAX_ITERATIONS, MAX_NETWORKS
 from ._vocabulary import ABSOLUTE_OUTPUTS, DYNAMIC_OUTPUTS, OUTPUT_SETS, resolve_outputs
 from .ann import ann_sensitivity
 from .figures import write_figures
-from .simulator import simulator_sobol
-from .sobol import check_sobol_sizes, factorial_sobol
+from .simulator import (
+    SOBOL_SETTINGS_FILE,
+    load_simulator_sobol,
+    simulator_sobol,
+    write_simulator_precomputed,
+)
+from .sobol import SOBOL_ESTIMATORS, check_sobol_sizes, factorial_sobol
 
 __all__ = ["register", "run", "MAX_BOOTSTRAP"]
 
@@ -57,34 +69,64 @@ def register(subparsers) -> None:
                     "of the factorial's factors, optionally Sobol indices on the simulator, and "
                     "a report comparing them with each other and with the paper.",
     )
-    p.add_argument("study_dir", help="study folder with results.csv (railviz study ...)")
-    p.add_argument("--out", required=True, help="folder for the tables, report and plots")
+    # the spellings of the options shared with `railviz study` (--out, --seed, --jobs,
+    # --scheduler, --local-cluster, --scheduler-security, --no-progress) are the same
+    p.add_argument("study_dir", nargs="?", default=None, metavar="STUDY_DIR",
+                   help="study folder with results.csv (railviz study ...); needed unless "
+                        "--no-ann --no-factorial")
+    p.add_argument("--out", required=True, metavar="DIR", type=argtypes.out_path,
+                   help="folder for the tables, report and plots")
     p.add_argument("--outputs", nargs="+", default=["dynamic"], metavar="OUTPUT",
                    choices=_OUTPUT_CHOICES,
                    help="outputs to analyse: 'dynamic' (default: the maxima without the static "
                         "and profile parts), 'absolute' (the paper's six maxima) or column names")
-    p.add_argument("--networks", type=_positive_int, default=60,
-                   help=f"networks per output (60; at most {MAX_NETWORKS})")
+    p.add_argument("--networks", type=_positive_int, default=60, metavar="N",
+                   help=f"networks per output (at most {MAX_NETWORKS})")
     p.add_argument("--iterations", type=_nonnegative_int, nargs=2, default=(100_000, 200_000),
                    metavar=("MIN", "MAX"),
-                   help=f"range of training epochs (100000 200000; at most {MAX_ITERATIONS})")
+                   help=f"range of training epochs (default: 100000 200000; at most "
+                        f"{MAX_ITERATIONS})")
     p.add_argument("--reading", choices=("acceptable", "two-sided"), default="acceptable",
                    help="reading of Table 6: 'acceptable' (default: RMS errors below 0.10/0.12, "
                         "correlations above 0.5) or the literal 'two-sided' ranges")
-    p.add_argument("--seed", type=int, default=0, help="seed of everything (0)")
+    p.add_argument("--seed", type=_nonnegative_int, default=0, metavar="S",
+                   help="seed of every random draw (networks, splits, bootstrap, Sobol design; "
+                        "default: 0)")
     p.add_argument("--output-unit", choices=("linear", "sigmoid"), default="linear",
-                   help="output unit of the networks (linear)")
-    p.add_argument("--threads", type=_positive_int, default=None,
+                   help="output unit of the networks")
+    p.add_argument("--threads", type=_positive_int, default=None, metavar="N",
                    help="training threads (default: all available cores)")
-    p.add_argument("--bootstrap", type=_nonnegative_int, default=1000,
-                   help=f"bootstrap replicates of the factorial Sobol indices (1000; at most "
+    p.add_argument("--bootstrap", type=_nonnegative_int, default=1000, metavar="N",
+                   help=f"bootstrap replicates of the factorial Sobol indices (at most "
                         f"{MAX_BOOTSTRAP})")
-    p.add_argument("--simulator-sobol", type=_nonnegative_int, default=0, metavar="N_BASE",
-                   help="also run Sobol indices on the simulator with N_BASE base samples "
-                        "(a power of two; N_BASE x 10 runs, a resumable study in "
-                        "OUT/simulator_sobol_study)")
-    p.add_argument("--jobs", type=argtypes.jobs, default=-1,
-                   help="parallel simulator runs for --simulator-sobol (-1: all cores)")
+    sim = p.add_argument_group("Sobol indices on the simulator")
+    source = sim.add_mutually_exclusive_group()
+    source.add_argument("--simulator-sobol", type=_nonnegative_int, default=0, metavar="N_BASE",
+                        help="also run Sobol indices on the simulator with N_BASE base samples "
+                             "(a power of two; N_BASE x 10 runs, a resumable study in "
+                             "OUT/simulator_sobol_study; rerun to resume)")
+    source.add_argument("--simulator-sobol-from", metavar="FOLDER", default=None,
+                        type=argtypes.out_path,
+                        help="read the Sobol indices on the simulator from a finished "
+                             "simulator-Sobol folder instead (nothing runs, nothing is written "
+                             "into FOLDER)")
+    sim.add_argument("--estimator", choices=SOBOL_ESTIMATORS, default="ratio",
+                     help="estimators of the simulator's Sobol indices: 'ratio' (default: "
+                          "exact for an input that does nothing or everything), 'janon', "
+                          "'martinez' or SALib's 'saltelli'")
+    sim.add_argument("--jobs", type=argtypes.jobs, default=-1, metavar="N",
+                     help="local worker processes for --simulator-sobol (-1: all cores, 1: this "
+                          "process)")
+    where = sim.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                       help="run --simulator-sobol on this Dask scheduler (tcp://HOST:PORT or "
+                            "tls://HOST:PORT); a scheduler can run code in this process: use "
+                            "only one you trust")
+    where.add_argument("--local-cluster", action="store_true",
+                       help="run --simulator-sobol on a Dask LocalCluster of --jobs workers")
+    sim.add_argument("--scheduler-security", metavar="FILE", default=None,
+                     help="YAML file of TLS settings for --scheduler (tls_ca_file, "
+                          "tls_client_cert, tls_client_key); default: the Dask configuration")
     p.add_argument("--no-ann", action="store_true", help="skip the neural-network analysis")
     p.add_argument("--no-calibration", action="store_true",
                    help="skip the calibration ensembles (synthetic drivers and the null floor)")
@@ -92,8 +134,11 @@ def register(subparsers) -> None:
     p.add_argument("--no-plots", action="store_true", help="do not write HTML and PNG charts")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.add_argument("--write-package-data", action="store_true",
-                   help="also write the tidy tables to railviz/data/sensitivity_paper.csv "
-                        "(what load_precomputed() and the dashboard read)")
+                   help="also write the shipped tables that load_precomputed() and the "
+                        "dashboard read: the ANN and factorial tables (all three analyses "
+                        "needed) to railviz/data/sensitivity_paper.csv, the simulator Sobol "
+                        "indices (every output of the simulator folder) to "
+                        "railviz/data/sobol_simulator_paper.csv")
     p.set_defaults(func=run)
 
 
@@ -120,7 +165,7 @@ def run(args) -> int:
 
 
 def _check_bounds(args) -> None:
-    """Every size is checked before anything is allocated or trained."""
+    """Every size and combination is checked before anything is allocated, trained or run."""
     lo, hi = args.iterations
     if hi < lo:
         raise ValueError(f"--iterations MIN MAX needs MIN <= MAX, got {lo} {hi}")
@@ -133,13 +178,31 @@ def _check_bounds(args) -> None:
     if args.bootstrap > MAX_BOOTSTRAP:
         raise ValueError(f"--bootstrap must be at most {MAX_BOOTSTRAP} (the intervals settle long "
                          f"before), got {args.bootstrap}")
-    if args.no_ann and args.no_factorial and not args.simulator_sobol:
-        raise ValueError("nothing to do: --no-ann and --no-factorial without --simulator-sobol")
+    simulator = bool(args.simulator_sobol or args.simulator_sobol_from)
+    if args.no_ann and args.no_factorial and not simulator:
+        raise ValueError("nothing to do: --no-ann and --no-factorial without --simulator-sobol "
+                         "or --simulator-sobol-from")
+    if args.study_dir is None and not (args.no_ann and args.no_factorial):
+        raise ValueError("STUDY_DIR is needed for the ANN and factorial analyses (or pass "
+                         "--no-ann --no-factorial for the simulator Sobol indices alone)")
     if args.simulator_sobol:
         try:
             check_sobol_sizes(args.simulator_sobol)
         except ValueError as exc:
             raise ValueError(f"--simulator-sobol N_BASE: {exc}") from None
+    if args.simulator_sobol_from and not Path(args.simulator_sobol_from, SOBOL_SETTINGS_FILE).is_file():
+        raise ValueError(f"--simulator-sobol-from: {args.simulator_sobol_from!r} is not a "
+                         f"simulator-Sobol folder (no {SOBOL_SETTINGS_FILE})")
+    if args.write_package_data:
+        # the shipped tables are written whole, never with an analysis left out
+        skipped = [flag for flag, on in (("--no-ann", args.no_ann),
+                                         ("--no-factorial", args.no_factorial),
+                                         ("--no-calibration", args.no_calibration)) if on]
+        if skipped and not (args.no_ann and args.no_factorial):
+            raise ValueError(f"--write-package-data writes railviz/data/sensitivity_paper.csv "
+                             f"whole: it needs the ANN with its calibration and the factorial "
+                             f"Sobol indices, not {' '.join(skipped)} (or pass --no-ann "
+                             f"--no-factorial to write the simulator Sobol table alone)")
 
 
 def _ann(args, table, outputs, progress, notes: list):
@@ -165,11 +228,25 @@ def _write_ann_tables(out: Path, ann) -> None:
         ann.calibration.null_floor.to_csv(out / "null_floor.csv", index=False)
 
 
+def _simulator(args, out: Path, outputs, progress):
+    """The simulator Sobol indices (run, resumed or read) and the folder of their runs."""
+    if args.simulator_sobol_from:
+        folder = Path(args.simulator_sobol_from)
+        return load_simulator_sobol(folder, outputs=outputs, estimator=args.estimator), folder
+    folder = out / "simulator_sobol_study"
+    result = simulator_sobol(folder, args.simulator_sobol, args.seed, outputs=outputs,
+                             n_jobs=args.jobs, scheduler=args.scheduler,
+                             scheduler_security=args.scheduler_security,
+                             local_cluster=args.local_cluster, progress=progress,
+                             estimator=args.estimator)
+    return result, folder
+
+
 def _run(args) -> int:
     _check_bounds(args)
-    study_dir = Path(args.study_dir)
     out = Path(args.out)
-    table = _load_table(study_dir)
+    study_dir = None if args.study_dir is None else Path(args.study_dir)
+    table = None if args.no_ann and args.no_factorial else _load_table(study_dir)
     outputs = resolve_outputs(args.outputs)
     progress = not args.no_progress
     out.mkdir(parents=True, exist_ok=True)
@@ -183,10 +260,8 @@ def _run(args) -> int:
         factorial = factorial_sobol(table, outputs=outputs, n_bootstrap=args.bootstrap, seed=args.seed)
         factorial.indices.to_csv(out / "sobol_factorial.csv", index=False)
         factorial.summary.to_csv(out / "sobol_factorial_summary.csv", index=False)
-    if args.simulator_sobol:
-        simulator = simulator_sobol(out / "simulator_sobol_study", args.simulator_sobol,
-                                    args.seed, outputs=outputs, n_jobs=args.jobs,
-                                    progress=progress)
+    if args.simulator_sobol or args.simulator_sobol_from:
+        simulator, sim_folder = _simulator(args, out, outputs, progress)
         simulator.indices.to_csv(out / "sobol_simulator.csv", index=False)
         simulator.summary.to_csv(out / "sobol_simulator_summary.csv", index=False)
         simulator.samples.to_csv(out / "sobol_simulator_samples.csv", index=False)
@@ -198,13 +273,17 @@ def _run(args) -> int:
             cmp_.to_csv(out / f"comparison_{name}.csv", index=False)
             report.ranking_agreement(cmp_).to_csv(out / f"agreement_{name}.csv", index=False)
         report.paper_comparison(ann, factorial).to_csv(out / "paper_comparison.csv", index=False)
+    name = study_dir.name if study_dir is not None else "simulator Sobol indices"
     report.write_report(out / "report.md", ann, factorial, simulator,
-                        title=f"railviz sensitivity report: {study_dir.name}")
+                        title=f"railviz sensitivity report: {name}")
     report.write_precomputed(out / "sensitivity.csv", ann, factorial, simulator)
     lines = [f"wrote {out}/report.md, sensitivity.csv and the tables"]
     if args.write_package_data:
-        path = report.write_precomputed(report.PRECOMPUTED_PATH, ann, factorial, simulator)
-        lines.append(f"wrote {path}")
+        if ann is not None:  # the simulator's indices go to their own shipped file
+            lines.append(f"wrote {report.write_precomputed(report.PRECOMPUTED_PATH, ann, factorial)}")
+        if simulator is not None:
+            every_output = load_simulator_sobol(sim_folder, estimator=args.estimator)
+            lines.append(f"wrote {write_simulator_precomputed(every_output)}")
     if not args.no_plots:
         written = write_figures(out / "plots", ann, factorial, simulator)
         lines.append(f"wrote {len(written)} charts (HTML and PNG) in {out}/plots")
@@ -214,6 +293,21 @@ def _run(args) -> int:
                      f"{100 * ann.share_kept:.0f} % (acceptable {100 * s['share_kept_acceptable'].mean():.0f} %, "
                      f"two-sided {100 * s['share_kept_two_sided'].mean():.0f} %; paper: 42 %)")
         lines += ann.messages
+    if simulator is not None:
+        lines += _simulator_lines(simulator)
     lines += notes
     print("\n".join(lines))
     return 0
+
+
+def _simulator_lines(simulator) -> list[str]:
+    """One line on the simulator Sobol indices' precision (the largest half-width that matters)."""
+    idx = simulator.indices
+    big = idx[idx["value"] >= 0.1]
+    if big.empty:
+        return []
+    worst = big.loc[big["half_width"].idxmax()]
+    return [f"simulator Sobol ({simulator.settings.get('estimator', '')} estimators, "
+            f"N = {simulator.settings['n_base']}): every index of at least 0.1 is known to "
+            f"+-{worst['half_width']:.3f} or better (the widest: {worst['output']} "
+            f"{worst['index']} of {worst['input']})"]

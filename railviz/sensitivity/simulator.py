@@ -351,6 +351,7 @@ def simulator_sobol(
     problem_bounds: Mapping | None = None,
     n_jobs: int | None = -1,
     scheduler: str | None = None,
+    scheduler_security=None,
     local_cluster: bool = False,
     progress: bool = True,
     estimator: str = "ratio",
@@ -379,9 +380,10 @@ def simulator_sobol(
         Indices of groups of inputs (see :func:`~railviz.sensitivity.saltelli_design`).
     problem_bounds : dict, optional
         The inputs' ranges; default :func:`paper_input_bounds`.
-    n_jobs, scheduler, local_cluster : optional
+    n_jobs, scheduler, scheduler_security, local_cluster : optional
         Where to run, as in :func:`railviz.studies.run_study` (local processes, a Dask
-        scheduler ``tcp://HOST:PORT``, a Dask local cluster).
+        scheduler ``tcp://HOST:PORT`` or ``tls://HOST:PORT`` with its TLS settings, a Dask
+        local cluster).
     progress : bool
         Progress bar, and a one-line time estimate before a long run, on stderr.
     estimator : {"ratio", "janon", "martinez", "saltelli"}
@@ -428,7 +430,8 @@ def simulator_sobol(
     # the folder was checked above (same Sobol design, or new): its study definition may be
     # replaced by this one, e.g. a design with another n_base (the records are kept)
     run = run_study(study, folder, n_jobs=n_jobs, scheduler=scheduler,
-                    local_cluster=local_cluster, progress=progress, evaluate=evaluate, force=True)
+                    scheduler_security=scheduler_security, local_cluster=local_cluster,
+                    progress=progress, evaluate=evaluate, force=True)
     if run.lost:
         raise ValueError(f"{run.lost} of {run.total} runs were lost ({run.backend_error or 'no message'}); "
                          f"rerun to finish them")
