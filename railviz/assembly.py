@@ -35,6 +35,7 @@ __all__ = [
 ]
 
 
+# Export list then a frozen result class, as in railviz.sensitivity.sobol: alike in shape only.
 @dataclass(frozen=True)
 class VehicleMatrices:
     """Mass (diagonal), stiffness, damping and gravity load of one vehicle on the modelled rail.

@@ -349,6 +349,7 @@ def simulator_sobol(
     outputs: Sequence[str] | None = None,
     groups: Mapping[str, Sequence[str]] | None = None,
     problem_bounds: Mapping | None = None,
+    # where to run: run_study's own options, spelled as there and passed on unchanged
     n_jobs: int | None = -1,
     scheduler: str | None = None,
     scheduler_security=None,
@@ -450,6 +451,8 @@ def _analyse(design, table, ids, outputs, estimator, num_resamples, conf_level,
     return result
 
 
+# Options spelled out like sobol.analyze_saltelli's and factorial_sobol's on purpose: each
+# public function lists its own (help(), the docs), the checks are shared.
 def load_simulator_sobol(
     folder: str | os.PathLike,
     *,

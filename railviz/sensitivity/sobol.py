@@ -101,6 +101,7 @@ __all__ = [
 ]
 
 
+# A frozen result class after the export list, as in railviz.assembly: alike in shape only.
 @dataclass(frozen=True)
 class SobolResult:
     """Sobol indices in a tidy table.
@@ -368,6 +369,8 @@ def _case_terms(F: np.ndarray, axis_groups=None):
     return V, R, T
 
 
+# The keyword options and numpydoc header of factorial_sobol, analyze_saltelli and
+# simulator.load_simulator_sobol look alike on purpose: each public function lists its own.
 def factorial_sobol(
     table: pd.DataFrame,
     factors: Sequence[str] = FACTORS,
@@ -919,6 +922,7 @@ def _check_estimator(estimator: str) -> str:
     return estimator
 
 
+# Options spelled out like factorial_sobol's and load_simulator_sobol's on purpose (see there).
 def analyze_saltelli(
     design: SaltelliDesign,
     outputs: Mapping[str, np.ndarray],
