@@ -47,7 +47,8 @@ def test_cli_writes_tables_report_and_plots(study_dir, tmp_path, capsys):
                  "--outputs", "contact_force_increment_N", "--no-calibration"])
     assert code == 0
     for name in ("ann_contributions.csv", "ann_factors.csv", "ann_groups.csv", "ann_summary.csv",
-                 "ann_networks.csv", "sobol_factorial.csv", "comparison_factorial.csv",
+                 "ann_networks.csv", "sobol_factorial.csv", "sobol_groups.csv",
+                 "comparison_groups.csv", "comparison_factorial.csv",
                  "agreement_factorial.csv", "paper_comparison.csv", "report.md", "sensitivity.csv"):
         assert (out / name).is_file(), name
     printed = capsys.readouterr()

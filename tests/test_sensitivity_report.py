@@ -14,7 +14,9 @@ from railviz.sensitivity import (
     REGENERATE_COMMAND,
     ann_sensitivity,
     compare,
+    compare_groups,
     factorial_sobol,
+    group_sobol,
     load_precomputed,
     paper_comparison,
     plots,
@@ -68,6 +70,32 @@ def test_compare_with_factorial_uses_factor_means(results):
     agr = ranking_agreement(cmp_)
     assert list(agr["output"]) == list(OUTS)
     assert (agr["top_sobol"] == "speed_kmh").all()
+
+
+def test_groups_against_group_sobol(results, tmp_path):
+    ann, fac, sim = results
+    df = synthetic_study_table(_response, noise=0.05, seed=2)  # the fixture's table
+    grp = group_sobol(df, outputs=OUTS, n_bootstrap=50)
+    cmp_ = compare_groups(ann, grp)
+    assert set(cmp_["output"]) == set(OUTS) and len(cmp_) == 2 * 4
+    for row in cmp_.itertuples():
+        # the ANN side is the Figure 12 group of the ANN result, the floor its null ensemble's
+        g = ann.groups[(ann.groups.output == row.output) & (ann.groups.group == row.group)
+                       & (ann.groups.method == "garson")].iloc[0]
+        assert row.ann_value == g["value"] and row.ann_low == g["low"]
+        floor = ann.calibration.floor("garson", row.group)
+        assert row.ann_null_floor == pytest.approx(floor)
+    # 3 V + Kf^2: the response is additive in speed and ground, nothing else acts (but noise)
+    by = cmp_.set_index(["output", "group"])
+    for out in OUTS:
+        assert by.loc[(out, "speed"), "sobol_rank"] == 1 and by.loc[(out, "ground"), "sobol_rank"] == 2
+        assert by.loc[(out, "speed"), "sobol_value"] + by.loc[(out, "ground"), "sobol_value"] > 0.95
+        assert max(by.loc[(out, "vehicle"), "sobol_value"], by.loc[(out, "track"), "sobol_value"]) < 0.05
+    with pytest.raises(ValueError, match="group_sobol result"):
+        compare_groups(ann, fac)
+    text = write_report(None, ann, fac, sim, groups=grp)
+    assert "## Groups (Figure 12) against group Sobol indices" in text
+    assert "track = Kp, Cp, Irr" in text
 
 
 def test_ranking_agreement_on_constructed_tables():

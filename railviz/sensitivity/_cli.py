@@ -9,6 +9,8 @@ Sobol indices of a finished folder (and writes the shipped table). Writes into `
 - ``calibration.csv``, ``calibration_factors.csv``, ``null_floor.csv`` -- the same ensemble on
   synthetic responses with known drivers and on permuted outputs (unless ``--no-calibration``);
 - ``sobol_factorial.csv`` (+ ``_summary``) -- exact indices of the factorial's factors;
+  ``sobol_groups.csv`` -- exact indices of the paper's groups (Figure 12), and
+  ``comparison_groups.csv`` -- the ANN's group shares beside them;
 - ``sobol_simulator.csv`` (+ ``_summary``, ``_samples``) with ``--simulator-sobol N``, whose
   runs are a resumable study in ``DIR/simulator_sobol_study`` (rerun the command to resume;
   locally, or on Dask with ``--scheduler``/``--local-cluster``), or with
@@ -45,7 +47,7 @@ from .simulator import (
     simulator_sobol,
     write_simulator_precomputed,
 )
-from .sobol import SOBOL_ESTIMATORS, check_sobol_sizes, factorial_sobol
+from .sobol import SOBOL_ESTIMATORS, check_sobol_sizes, factorial_sobol, group_sobol
 
 __all__ = ["register", "run", "MAX_BOOTSTRAP"]
 
@@ -252,7 +254,7 @@ def _run(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
 
     notes: list[str] = []
-    ann = factorial = simulator = None
+    ann = factorial = groups = simulator = None
     if not args.no_ann:
         ann = _ann(args, table, outputs, progress, notes)
         _write_ann_tables(out, ann)
@@ -260,6 +262,8 @@ def _run(args) -> int:
         factorial = factorial_sobol(table, outputs=outputs, n_bootstrap=args.bootstrap, seed=args.seed)
         factorial.indices.to_csv(out / "sobol_factorial.csv", index=False)
         factorial.summary.to_csv(out / "sobol_factorial_summary.csv", index=False)
+        groups = group_sobol(table, outputs=outputs, n_bootstrap=args.bootstrap, seed=args.seed)
+        groups.indices.to_csv(out / "sobol_groups.csv", index=False)
     if args.simulator_sobol or args.simulator_sobol_from:
         simulator, sim_folder = _simulator(args, out, outputs, progress)
         simulator.indices.to_csv(out / "sobol_simulator.csv", index=False)
@@ -272,9 +276,11 @@ def _run(args) -> int:
             cmp_ = report.compare(ann, res)
             cmp_.to_csv(out / f"comparison_{name}.csv", index=False)
             report.ranking_agreement(cmp_).to_csv(out / f"agreement_{name}.csv", index=False)
+        if groups is not None:
+            report.compare_groups(ann, groups).to_csv(out / "comparison_groups.csv", index=False)
         report.paper_comparison(ann, factorial).to_csv(out / "paper_comparison.csv", index=False)
     name = study_dir.name if study_dir is not None else "simulator Sobol indices"
-    report.write_report(out / "report.md", ann, factorial, simulator,
+    report.write_report(out / "report.md", ann, factorial, simulator, groups=groups,
                         title=f"railviz sensitivity report: {name}")
     report.write_precomputed(out / "sensitivity.csv", ann, factorial, simulator)
     lines = [f"wrote {out}/report.md, sensitivity.csv and the tables"]

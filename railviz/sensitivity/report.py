@@ -4,6 +4,8 @@
   items. Against the factorial analysis (five factors) the ANN value of a factor is the *mean*
   of the shares of the inputs it sets (vehicle = mean of Mv and Ks2, ...), so that a factor
   setting two inputs is not favoured over one setting a single input.
+* :func:`compare_groups` lines up the ANN's Figure 12 group shares and the exact group Sobol
+  indices of :func:`~railviz.sensitivity.group_sobol` (one index per group, not a sum).
 * :func:`ranking_agreement` condenses a comparison: Spearman's rank correlation per output,
   the top item of each method and the items whose ranks differ most.
 * :data:`PAPER_HIERARCHY` and :func:`paper_comparison`: the paper's hierarchies (its section
@@ -41,6 +43,7 @@ __all__ = [
     "PRECOMPUTED_PATH",
     "REGENERATE_COMMAND",
     "compare",
+    "compare_groups",
     "ranking_agreement",
     "paper_comparison",
     "write_report",
@@ -161,6 +164,57 @@ def compare(ann, sobol, *, method: str = DEFAULT_METHOD, index: str = "ST") -> p
                              sobol_rank=int(br[i]), rank_difference=int(ar[i] - br[i])))
     out = pd.DataFrame(rows)
     out.attrs.update(method=method, index=index, against="factorial" if factorial else "inputs")
+    return out
+
+
+def compare_groups(ann: AnnSensitivityResult, groups: SobolResult, *, method: str = DEFAULT_METHOD,
+                   index: str = "ST") -> pd.DataFrame:
+    """Line up the ANN's group shares (Figure 12) and the group Sobol indices, per output.
+
+    Parameters
+    ----------
+    ann : AnnSensitivityResult
+        Its ``groups`` table (sums of the members' shares, means over the recurrence group).
+    groups : SobolResult
+        From :func:`~railviz.sensitivity.group_sobol` (``kind == "factorial-groups"``).
+    method : {"garson", "garson_classic", "olden"}
+        ANN contribution measure.
+    index : {"ST", "S1"}
+        Sobol index compared.
+
+    Returns
+    -------
+    DataFrame
+        ``output, group, ann_value, ann_low, ann_high, ann_null_floor, ann_rank, sobol_value,
+        sobol_low, sobol_high, sobol_rank, rank_difference`` [-]; ``ann_null_floor`` is the
+        group's share in the calibration's null ensemble (NaN without a calibration).
+    """
+    if not isinstance(ann, AnnSensitivityResult):
+        raise ValueError(f"ann must be an AnnSensitivityResult, got {type(ann).__name__}")
+    if not isinstance(groups, SobolResult) or groups.kind != "factorial-groups":
+        raise ValueError("groups must be a group_sobol result (kind 'factorial-groups')")
+    a = ann.groups[ann.groups["method"] == method] if not ann.groups.empty else ann.groups
+    s = groups.indices[groups.indices["index"] == index]
+    floors = {}
+    if ann.calibration is not None:
+        nf = ann.calibration.null_floor
+        floors = nf[nf["method"] == method].set_index("item")["value"].to_dict()
+    rows = []
+    for out in [o for o in pd.unique(a["output"]) if o in set(s["output"])]:
+        ao = a[a["output"] == out].set_index("group")
+        so = s[s["output"] == out].set_index("input")
+        items = [g for g in so.index if g in ao.index]
+        ar = ao.loc[items, "value"].rank(ascending=False, method="min")
+        br = so.loc[items, "value"].rank(ascending=False, method="min")
+        for g in items:
+            rows.append(dict(output=out, group=g, ann_value=float(ao.loc[g, "value"]),
+                             ann_low=float(ao.loc[g, "low"]), ann_high=float(ao.loc[g, "high"]),
+                             ann_null_floor=float(floors.get(g, np.nan)), ann_rank=int(ar[g]),
+                             sobol_value=float(so.loc[g, "value"]),
+                             sobol_low=float(so.loc[g, "low"]), sobol_high=float(so.loc[g, "high"]),
+                             sobol_rank=int(br[g]), rank_difference=int(ar[g] - br[g])))
+    out = pd.DataFrame(rows)
+    out.attrs.update(method=method, index=index)
     return out
 
 
@@ -473,6 +527,28 @@ def _comparison_section(title: str, ann, sobol, method: str, index: str) -> list
     return lines
 
 
+def _group_section(ann, groups: SobolResult, method: str, index: str) -> list[str]:
+    cmp_ = compare_groups(ann, groups, method=method, index=index)
+    if cmp_.empty:
+        return []
+    tab = pd.DataFrame({
+        "output": cmp_["output"], "group": cmp_["group"],
+        f"ANN {method}, %": [f"{100 * v:.1f} ({100 * lo:.1f} – {100 * hi:.1f})"
+                             for v, lo, hi in zip(cmp_["ann_value"], cmp_["ann_low"], cmp_["ann_high"])],
+        "ANN null floor, %": [_fmt(v, pct=True) for v in cmp_["ann_null_floor"]],
+        f"Sobol {index}": [f"{v:.3f} ({max(lo, 0):.3f} – {min(hi, 1):.3f})"
+                           for v, lo, hi in zip(cmp_["sobol_value"], cmp_["sobol_low"], cmp_["sobol_high"])],
+        "ANN rank": cmp_["ann_rank"], "Sobol rank": cmp_["sobol_rank"],
+    })
+    return ["## Groups (Figure 12) against group Sobol indices", "",
+            "The ANN value of a group is the sum of its members' shares (the paper's Figure 12; "
+            "a group of three inputs collects three shares, see its null floor); the Sobol value "
+            f"is one exact index of the whole group on the factorial (`group_sobol`, {index}, "
+            "interval clipped to [0, 1]). Groups: " + "; ".join(
+                f"{g} = {', '.join(INPUT_SYMBOLS.get(i, i) for i in members)}"
+                for g, members in GROUPS.items()) + ".", "", _md_table(tab), ""]
+
+
 def _paper_section(ann, factorial) -> list[str]:
     t = paper_comparison(ann, factorial)
     if t.empty:
@@ -486,8 +562,9 @@ def _paper_section(ann, factorial) -> list[str]:
 
 
 def write_report(path, ann: AnnSensitivityResult | None = None, factorial: SobolResult | None = None,
-                 simulator: SobolResult | None = None, *, method: str = DEFAULT_METHOD,
-                 index: str = "ST", title: str = "railviz sensitivity report") -> str:
+                 simulator: SobolResult | None = None, *, groups: SobolResult | None = None,
+                 method: str = DEFAULT_METHOD, index: str = "ST",
+                 title: str = "railviz sensitivity report") -> str:
     """Write a markdown report of the analyses given; returns its text.
 
     Parameters
@@ -495,6 +572,9 @@ def write_report(path, ann: AnnSensitivityResult | None = None, factorial: Sobol
     path : path-like or None
         Where to write (``None``: only return the text).
     ann, factorial, simulator : results, optional
+    groups : SobolResult, optional
+        Group Sobol indices (:func:`~railviz.sensitivity.group_sobol`), set beside the ANN's
+        Figure 12 groups.
     method : str
         ANN measure of the comparisons with Sobol.
     index : {"ST", "S1"}
@@ -515,6 +595,8 @@ def write_report(path, ann: AnnSensitivityResult | None = None, factorial: Sobol
         if simulator is not None:
             lines += _comparison_section("ANN against the simulator Sobol indices", ann, simulator,
                                          method, index)
+        if groups is not None:
+            lines += _group_section(ann, groups, method, index)
         lines += _paper_section(ann, factorial)
     text = "\n".join(lines)
     if path is not None:
