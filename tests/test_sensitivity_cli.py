@@ -1,6 +1,7 @@
 """``railviz sensitivity STUDY_DIR --out DIR``."""
 
 import argparse
+import shutil
 
 import pandas as pd
 import pytest
@@ -235,3 +236,16 @@ def test_cli_needs_a_study_for_the_ann_and_factorial(tmp_path, capsys):
     assert cli.main(["sensitivity", "--out", str(tmp_path / "x"), "--no-ann"]) == 2
     assert "STUDY_DIR is needed" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_cli_unfinished_simulator_folder_is_refused_before_anything_is_written(
+        sobol_folder, tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(simulator, "SIMULATOR_PRECOMPUTED_PATH", tmp_path / "pkg" / "b.csv")
+    folder = tmp_path / "runs"
+    shutil.copytree(sobol_folder, folder)
+    next(p for p in (folder / "cases").rglob("*") if p.is_file()).unlink()  # one run missing
+    code = cli.main(["sensitivity", "--out", str(tmp_path / "x"), "--no-ann", "--no-factorial",
+                     "--simulator-sobol-from", str(folder), "--write-package-data"])
+    err = capsys.readouterr().err
+    assert code == 2 and "1 of" in err and "runs are not done" in err and err.count("\n") == 1
+    assert not (tmp_path / "x").exists() and not (tmp_path / "pkg").exists()

@@ -29,6 +29,7 @@ networks all fail Table 6 is reported by one plain line; it gets no hierarchy.
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 import warnings
 from pathlib import Path
@@ -42,6 +43,7 @@ from ._vocabulary import ABSOLUTE_OUTPUTS, DYNAMIC_OUTPUTS, OUTPUT_SETS, resolve
 from .ann import ann_sensitivity
 from .figures import write_figures
 from .simulator import (
+    SIMULATOR_OUTPUTS,
     SOBOL_SETTINGS_FILE,
     load_simulator_sobol,
     simulator_sobol,
@@ -231,17 +233,32 @@ def _write_ann_tables(out: Path, ann) -> None:
 
 
 def _simulator(args, out: Path, outputs, progress):
-    """The simulator Sobol indices (run, resumed or read) and the folder of their runs."""
+    """The simulator Sobol indices of ``outputs`` (run, resumed or read) and of every output.
+
+    Every output (both sets, for the shipped table) only with ``--write-package-data``, else
+    ``None``; the records are read once.
+    """
+    every = args.write_package_data
     if args.simulator_sobol_from:
-        folder = Path(args.simulator_sobol_from)
-        return load_simulator_sobol(folder, outputs=outputs, estimator=args.estimator), folder
-    folder = out / "simulator_sobol_study"
-    result = simulator_sobol(folder, args.simulator_sobol, args.seed, outputs=outputs,
-                             n_jobs=args.jobs, scheduler=args.scheduler,
-                             scheduler_security=args.scheduler_security,
-                             local_cluster=args.local_cluster, progress=progress,
-                             estimator=args.estimator)
-    return result, folder
+        result = load_simulator_sobol(args.simulator_sobol_from, estimator=args.estimator,
+                                      outputs=None if every else outputs)
+    else:
+        result = simulator_sobol(out / "simulator_sobol_study", args.simulator_sobol, args.seed,
+                                 outputs=None if every else outputs, n_jobs=args.jobs,
+                                 scheduler=args.scheduler,
+                                 scheduler_security=args.scheduler_security,
+                                 local_cluster=args.local_cluster, progress=progress,
+                                 estimator=args.estimator)
+    return _only(result, outputs), (result if every else None)
+
+
+def _only(result, outputs):
+    """``result`` restricted to ``outputs``."""
+    drop = [c for c in SIMULATOR_OUTPUTS if c not in outputs and c in result.samples.columns]
+    return dataclasses.replace(
+        result, indices=result.indices[result.indices["output"].isin(outputs)],
+        summary=result.summary[result.summary["output"].isin(outputs)],
+        samples=result.samples.drop(columns=drop))
 
 
 def _run(args) -> int:
@@ -251,10 +268,13 @@ def _run(args) -> int:
     table = None if args.no_ann and args.no_factorial else _load_table(study_dir)
     outputs = resolve_outputs(args.outputs)
     progress = not args.no_progress
+    simulator = every_output = None
+    if args.simulator_sobol_from:  # read first: an unfinished folder is refused before any write
+        simulator, every_output = _simulator(args, out, outputs, progress)
     out.mkdir(parents=True, exist_ok=True)
 
     notes: list[str] = []
-    ann = factorial = groups = simulator = None
+    ann = factorial = groups = None
     if not args.no_ann:
         ann = _ann(args, table, outputs, progress, notes)
         _write_ann_tables(out, ann)
@@ -264,8 +284,9 @@ def _run(args) -> int:
         factorial.summary.to_csv(out / "sobol_factorial_summary.csv", index=False)
         groups = group_sobol(table, outputs=outputs, n_bootstrap=args.bootstrap, seed=args.seed)
         groups.indices.to_csv(out / "sobol_groups.csv", index=False)
-    if args.simulator_sobol or args.simulator_sobol_from:
-        simulator, sim_folder = _simulator(args, out, outputs, progress)
+    if args.simulator_sobol:
+        simulator, every_output = _simulator(args, out, outputs, progress)
+    if simulator is not None:
         simulator.indices.to_csv(out / "sobol_simulator.csv", index=False)
         simulator.summary.to_csv(out / "sobol_simulator_summary.csv", index=False)
         simulator.samples.to_csv(out / "sobol_simulator_samples.csv", index=False)
@@ -287,8 +308,7 @@ def _run(args) -> int:
     if args.write_package_data:
         if ann is not None:  # the simulator's indices go to their own shipped file
             lines.append(f"wrote {report.write_precomputed(report.PRECOMPUTED_PATH, ann, factorial)}")
-        if simulator is not None:
-            every_output = load_simulator_sobol(sim_folder, estimator=args.estimator)
+        if every_output is not None:
             lines.append(f"wrote {write_simulator_precomputed(every_output)}")
     if not args.no_plots:
         written = write_figures(out / "plots", ann, factorial, simulator)
