@@ -219,6 +219,8 @@ def test_cli_help_gives_the_estimator_and_its_default(capsys):
     (["--write-package-data", "--no-factorial"], "not --no-factorial"),
     (["--simulator-sobol-from", "{tmp}"], "is not a simulator-Sobol folder"),
     (["--no-ann", "--no-factorial"], "nothing to do"),
+    (["--estimator", "janon"], "--estimator applies to the Sobol indices on the simulator"),
+    (["--local-cluster"], "--local-cluster applies to the Sobol indices on the simulator"),
 ])
 def test_cli_refused_combinations_write_nothing(study_dir, tmp_path, monkeypatch, capsys, argv,
                                                 message):

@@ -186,6 +186,14 @@ def _check_bounds(args) -> None:
     if args.no_ann and args.no_factorial and not simulator:
         raise ValueError("nothing to do: --no-ann and --no-factorial without --simulator-sobol "
                          "or --simulator-sobol-from")
+    if not simulator:
+        given = [flag for flag, on in (("--scheduler", args.scheduler),
+                                       ("--local-cluster", args.local_cluster),
+                                       ("--estimator", args.estimator != "ratio")) if on]
+        if given:
+            verb = "apply" if len(given) > 1 else "applies"
+            raise ValueError(f"{' and '.join(given)} {verb} to the Sobol indices on the simulator"
+                             ": add --simulator-sobol N_BASE or --simulator-sobol-from FOLDER")
     if args.study_dir is None and not (args.no_ann and args.no_factorial):
         raise ValueError("STUDY_DIR is needed for the ANN and factorial analyses (or pass "
                          "--no-ann --no-factorial for the simulator Sobol indices alone)")
