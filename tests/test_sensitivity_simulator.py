@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from railviz import cli
 from railviz.sensitivity import (
     INPUTS,
     SobolModel,
@@ -20,7 +21,8 @@ from railviz.sensitivity import (
 )
 from railviz.sensitivity.simulator import SECONDS_PER_STEP_MODE, SIMULATOR_OUTPUTS
 from railviz.simulation import run_layout
-from railviz.studies import OUTPUT_COLUMNS, load_results
+from railviz.studies import OUTPUT_COLUMNS, StudyDefinitionError, load_results
+from railviz.testing import synthetic_study_table
 
 # A fast, coarse simulator setting for the tests: the physics is checked elsewhere.
 FAST = dict(n_modes=40)
@@ -154,6 +156,20 @@ def test_bad_sizes_refused_before_anything_is_written(tmp_path, kwargs, message)
     assert not (tmp_path / "x").exists()
 
 
+def test_a_run_that_cannot_start_leaves_no_folder(tmp_path):
+    # the backend is refused by the runner after the design's settings were written
+    with pytest.raises(StudyDefinitionError, match="n_jobs must be"):
+        simulator_sobol(tmp_path / "x", 2, n_jobs=0, progress=False, evaluate=fake_evaluate)
+    assert not (tmp_path / "x").exists()
+    # a folder that held records before keeps them (and its settings)
+    simulator_sobol(tmp_path / "y", 2, n_jobs=1, progress=False, evaluate=fake_evaluate,
+                    num_resamples=10)
+    before = sorted(p.name for p in (tmp_path / "y").rglob("*"))
+    with pytest.raises(StudyDefinitionError):
+        simulator_sobol(tmp_path / "y", 2, n_jobs=0, progress=False, evaluate=fake_evaluate)
+    assert sorted(p.name for p in (tmp_path / "y").rglob("*")) == before
+
+
 def test_time_estimate_printed_for_a_long_request(tmp_path, capsys):
     design, study, _ = simulator_sobol_study(256)
     case = study.cases[0]
@@ -219,9 +235,6 @@ def test_design_prefix_property():
 
 
 def test_cli_simulator_sobol_is_a_resumable_study(tmp_path, capsys):
-    from railviz import cli
-    from railviz.testing import synthetic_study_table
-
     study = tmp_path / "study"
     study.mkdir()
     synthetic_study_table(lambda x: x["speed_m_s"]).to_csv(study / "results.csv", index=False)

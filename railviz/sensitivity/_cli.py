@@ -162,9 +162,15 @@ def _load_table(study_dir: Path):
 
 def run(args) -> int:
     """Execute ``railviz sensitivity``; returns the exit status."""
+    out = Path(args.out)
+    fresh = not out.exists()
     try:
         return _run(args)
-    except (ValueError, FileNotFoundError) as exc:
+    except Exception as exc:
+        if fresh and out.is_dir() and not any(out.iterdir()):
+            out.rmdir()  # failed before anything was written: leave no empty folder behind
+        if not isinstance(exc, (ValueError, FileNotFoundError)):
+            raise  # railviz.cli reports the others (an unreachable scheduler, ...) in one line
         return _error(str(exc).splitlines()[0] if str(exc) else type(exc).__name__)
 
 

@@ -28,6 +28,7 @@ from __future__ import annotations
 import inspect
 import json
 import os
+import shutil
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -421,18 +422,24 @@ def simulator_sobol(
     folder = Path(folder)
     settings = _settings(design, groups, options)
     _check_folder(folder, settings)
+    new = not folder.exists()
     folder.mkdir(parents=True, exist_ok=True)
     atomic_write_text(folder / SOBOL_SETTINGS_FILE,
                       json.dumps({**settings, "n_base": design.n_base}, indent=1) + "\n")
-    if progress:
-        done = set(CaseStore(folder).read_all())
-        _announce([c for c in study.cases if c.case_id not in done], folder, n_jobs, scheduler,
-                  local_cluster, len(study.cases))
-    # the folder was checked above (same Sobol design, or new): its study definition may be
-    # replaced by this one, e.g. a design with another n_base (the records are kept)
-    run = run_study(study, folder, n_jobs=n_jobs, scheduler=scheduler,
-                    scheduler_security=scheduler_security, local_cluster=local_cluster,
-                    progress=progress, evaluate=evaluate, force=True)
+    try:
+        if progress:
+            done = set(CaseStore(folder).read_all())
+            _announce([c for c in study.cases if c.case_id not in done], folder, n_jobs,
+                      scheduler, local_cluster, len(study.cases))
+        # the folder was checked above (same Sobol design, or new): its study definition may be
+        # replaced by this one, e.g. a design with another n_base (the records are kept)
+        run = run_study(study, folder, n_jobs=n_jobs, scheduler=scheduler,
+                        scheduler_security=scheduler_security, local_cluster=local_cluster,
+                        progress=progress, evaluate=evaluate, force=True)
+    except Exception:
+        if new and not (folder / "cases").exists():  # nothing ran (no scheduler, ...): no trace
+            shutil.rmtree(folder, ignore_errors=True)
+        raise
     if run.lost:
         raise ValueError(f"{run.lost} of {run.total} runs were lost ({run.backend_error or 'no message'}); "
                          f"rerun to finish them")
