@@ -12,6 +12,7 @@ from railviz.sensitivity import (
     INPUTS,
     SobolModel,
     estimate_run_time,
+    load_simulator_precomputed,
     load_simulator_sobol,
     paper_input_bounds,
     saltelli_design,
@@ -252,3 +253,15 @@ def test_cli_simulator_sobol_is_a_resumable_study(tmp_path, capsys):
     again = json.loads(meta.read_text())
     assert again["computed"] == 0 and again["reused"] == first["computed"]
     capsys.readouterr()
+
+
+def test_shipped_indices_have_the_precision_asked_of_them():
+    # the shipped table: both output sets, no failed run, N >= 1024, displayed intervals in
+    # [0, 1], and every index of at least 0.1 (the dominant inputs) known to +-0.05
+    t = load_simulator_precomputed()
+    assert set(t["output"]) == set(SIMULATOR_OUTPUTS)
+    assert (t["n_base"] >= 1024).all() and (t["n_base_used"] == t["n_base"]).all()
+    assert ((t["low"] >= 0) & (t["high"] <= 1)).all()
+    big = t[t["value"] >= 0.1]
+    widest = big.loc[big["half_width"].idxmax()]
+    assert widest["half_width"] <= 0.05, widest.to_dict()

@@ -567,7 +567,7 @@ def load_simulator_precomputed(path: str | os.PathLike | None = None) -> pd.Data
     ----------
     path : path, optional
         A file written by :func:`write_simulator_precomputed`; default: the package's
-        :data:`SIMULATOR_PRECOMPUTED_PATH` (``N = 2048`` base samples, seed 0, the paper's
+        :data:`SIMULATOR_PRECOMPUTED_PATH` (``N = 4096`` base samples, seed 0, the paper's
         cases of :func:`~railviz.studies.case_from_inputs`).
 
     Returns
@@ -580,7 +580,7 @@ def load_simulator_precomputed(path: str | os.PathLike | None = None) -> pd.Data
     if not path.is_file():
         raise FileNotFoundError(
             f"no simulator Sobol indices at {path}; compute them with "
-            "railviz.sensitivity.simulator_sobol(FOLDER, 2048) and write_simulator_precomputed")
+            "railviz.sensitivity.simulator_sobol(FOLDER, 4096) and write_simulator_precomputed")
     df = pd.read_csv(path)
     if "analysis" not in df.columns or not (df["analysis"] == "sobol_simulator").all():
         raise ValueError(f"{path} is not a simulator Sobol table (analysis 'sobol_simulator')")
