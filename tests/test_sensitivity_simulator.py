@@ -7,10 +7,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from railviz import cli
 from railviz.sensitivity import (
     INPUTS,
     SobolModel,
     estimate_run_time,
+    load_simulator_precomputed,
     load_simulator_sobol,
     paper_input_bounds,
     saltelli_design,
@@ -20,7 +22,8 @@ from railviz.sensitivity import (
 )
 from railviz.sensitivity.simulator import SECONDS_PER_STEP_MODE, SIMULATOR_OUTPUTS
 from railviz.simulation import run_layout
-from railviz.studies import OUTPUT_COLUMNS, load_results
+from railviz.studies import OUTPUT_COLUMNS, StudyDefinitionError, load_results
+from railviz.testing import synthetic_study_table
 
 # A fast, coarse simulator setting for the tests: the physics is checked elsewhere.
 FAST = dict(n_modes=40)
@@ -154,6 +157,20 @@ def test_bad_sizes_refused_before_anything_is_written(tmp_path, kwargs, message)
     assert not (tmp_path / "x").exists()
 
 
+def test_a_run_that_cannot_start_leaves_no_folder(tmp_path):
+    # the backend is refused by the runner after the design's settings were written
+    with pytest.raises(StudyDefinitionError, match="n_jobs must be"):
+        simulator_sobol(tmp_path / "x", 2, n_jobs=0, progress=False, evaluate=fake_evaluate)
+    assert not (tmp_path / "x").exists()
+    # a folder that held records before keeps them (and its settings)
+    simulator_sobol(tmp_path / "y", 2, n_jobs=1, progress=False, evaluate=fake_evaluate,
+                    num_resamples=10)
+    before = sorted(p.name for p in (tmp_path / "y").rglob("*"))
+    with pytest.raises(StudyDefinitionError):
+        simulator_sobol(tmp_path / "y", 2, n_jobs=0, progress=False, evaluate=fake_evaluate)
+    assert sorted(p.name for p in (tmp_path / "y").rglob("*")) == before
+
+
 def test_time_estimate_printed_for_a_long_request(tmp_path, capsys):
     design, study, _ = simulator_sobol_study(256)
     case = study.cases[0]
@@ -219,9 +236,6 @@ def test_design_prefix_property():
 
 
 def test_cli_simulator_sobol_is_a_resumable_study(tmp_path, capsys):
-    from railviz import cli
-    from railviz.testing import synthetic_study_table
-
     study = tmp_path / "study"
     study.mkdir()
     synthetic_study_table(lambda x: x["speed_m_s"]).to_csv(study / "results.csv", index=False)
@@ -239,3 +253,15 @@ def test_cli_simulator_sobol_is_a_resumable_study(tmp_path, capsys):
     again = json.loads(meta.read_text())
     assert again["computed"] == 0 and again["reused"] == first["computed"]
     capsys.readouterr()
+
+
+def test_shipped_indices_have_the_precision_asked_of_them():
+    # the shipped table: both output sets, no failed run, N >= 1024, displayed intervals in
+    # [0, 1], and every index of at least 0.1 (the dominant inputs) known to +-0.05
+    t = load_simulator_precomputed()
+    assert set(t["output"]) == set(SIMULATOR_OUTPUTS)
+    assert (t["n_base"] >= 1024).all() and (t["n_base_used"] == t["n_base"]).all()
+    assert ((t["low"] >= 0) & (t["high"] <= 1)).all()
+    big = t[t["value"] >= 0.1]
+    widest = big.loc[big["half_width"].idxmax()]
+    assert widest["half_width"] <= 0.05, widest.to_dict()

@@ -28,6 +28,7 @@ from __future__ import annotations
 import inspect
 import json
 import os
+import shutil
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -349,8 +350,10 @@ def simulator_sobol(
     outputs: Sequence[str] | None = None,
     groups: Mapping[str, Sequence[str]] | None = None,
     problem_bounds: Mapping | None = None,
+    # where to run: run_study's own options, spelled as there and passed on unchanged
     n_jobs: int | None = -1,
     scheduler: str | None = None,
+    scheduler_security=None,
     local_cluster: bool = False,
     progress: bool = True,
     estimator: str = "ratio",
@@ -379,9 +382,10 @@ def simulator_sobol(
         Indices of groups of inputs (see :func:`~railviz.sensitivity.saltelli_design`).
     problem_bounds : dict, optional
         The inputs' ranges; default :func:`paper_input_bounds`.
-    n_jobs, scheduler, local_cluster : optional
+    n_jobs, scheduler, scheduler_security, local_cluster : optional
         Where to run, as in :func:`railviz.studies.run_study` (local processes, a Dask
-        scheduler ``tcp://HOST:PORT``, a Dask local cluster).
+        scheduler ``tcp://HOST:PORT`` or ``tls://HOST:PORT`` with its TLS settings, a Dask
+        local cluster).
     progress : bool
         Progress bar, and a one-line time estimate before a long run, on stderr.
     estimator : {"ratio", "janon", "martinez", "saltelli"}
@@ -418,17 +422,24 @@ def simulator_sobol(
     folder = Path(folder)
     settings = _settings(design, groups, options)
     _check_folder(folder, settings)
+    new = not folder.exists()
     folder.mkdir(parents=True, exist_ok=True)
     atomic_write_text(folder / SOBOL_SETTINGS_FILE,
                       json.dumps({**settings, "n_base": design.n_base}, indent=1) + "\n")
-    if progress:
-        done = set(CaseStore(folder).read_all())
-        _announce([c for c in study.cases if c.case_id not in done], folder, n_jobs, scheduler,
-                  local_cluster, len(study.cases))
-    # the folder was checked above (same Sobol design, or new): its study definition may be
-    # replaced by this one, e.g. a design with another n_base (the records are kept)
-    run = run_study(study, folder, n_jobs=n_jobs, scheduler=scheduler,
-                    local_cluster=local_cluster, progress=progress, evaluate=evaluate, force=True)
+    try:
+        if progress:
+            done = set(CaseStore(folder).read_all())
+            _announce([c for c in study.cases if c.case_id not in done], folder, n_jobs,
+                      scheduler, local_cluster, len(study.cases))
+        # the folder was checked above (same Sobol design, or new): its study definition may be
+        # replaced by this one, e.g. a design with another n_base (the records are kept)
+        run = run_study(study, folder, n_jobs=n_jobs, scheduler=scheduler,
+                        scheduler_security=scheduler_security, local_cluster=local_cluster,
+                        progress=progress, evaluate=evaluate, force=True)
+    except Exception:
+        if new and not (folder / "cases").exists():  # nothing ran (no scheduler, ...): no trace
+            shutil.rmtree(folder, ignore_errors=True)
+        raise
     if run.lost:
         raise ValueError(f"{run.lost} of {run.total} runs were lost ({run.backend_error or 'no message'}); "
                          f"rerun to finish them")
@@ -447,6 +458,8 @@ def _analyse(design, table, ids, outputs, estimator, num_resamples, conf_level,
     return result
 
 
+# Options spelled out like sobol.analyze_saltelli's and factorial_sobol's on purpose: each
+# public function lists its own (help(), the docs), the checks are shared.
 def load_simulator_sobol(
     folder: str | os.PathLike,
     *,
@@ -554,7 +567,7 @@ def load_simulator_precomputed(path: str | os.PathLike | None = None) -> pd.Data
     ----------
     path : path, optional
         A file written by :func:`write_simulator_precomputed`; default: the package's
-        :data:`SIMULATOR_PRECOMPUTED_PATH` (``N = 2048`` base samples, seed 0, the paper's
+        :data:`SIMULATOR_PRECOMPUTED_PATH` (``N = 4096`` base samples, seed 0, the paper's
         cases of :func:`~railviz.studies.case_from_inputs`).
 
     Returns
@@ -567,7 +580,7 @@ def load_simulator_precomputed(path: str | os.PathLike | None = None) -> pd.Data
     if not path.is_file():
         raise FileNotFoundError(
             f"no simulator Sobol indices at {path}; compute them with "
-            "railviz.sensitivity.simulator_sobol(FOLDER, 2048) and write_simulator_precomputed")
+            "railviz.sensitivity.simulator_sobol(FOLDER, 4096) and write_simulator_precomputed")
     df = pd.read_csv(path)
     if "analysis" not in df.columns or not (df["analysis"] == "sobol_simulator").all():
         raise ValueError(f"{path} is not a simulator Sobol table (analysis 'sobol_simulator')")
