@@ -198,6 +198,21 @@ def test_resolution_check_in_words():
         resolution_check(corr, 25.0, 0.0)
 
 
+def test_resolution_limits_as_numbers():
+    # 50 mm at 25 m/s excites 500 Hz: ten steps a period need dt <= 0.2 ms
+    corr = Corrugation(wavelength=0.05, depth=5e-5)
+    limits = irr.resolution_limits(corr, 25.0, 2.5e-4, highest_mode_frequency=400.0, filter_cutoff=300.0)
+    assert [limit.kind for limit in limits] == ["time_step", "rail_modes", "filter"]
+    dt_limit, mode_limit, filter_limit = limits
+    assert dt_limit.frequency == pytest.approx(500.0) and dt_limit.wavelength == 0.05
+    assert dt_limit.needed == pytest.approx(2e-4) and dt_limit.steps_given == pytest.approx(8.0)
+    assert (mode_limit.value, mode_limit.needed) == (400.0, pytest.approx(500.0))
+    assert (filter_limit.value, filter_limit.needed) == (300.0, pytest.approx(500.0))
+    # the sentences are these limits in words, one each
+    assert len(resolution_check(corr, 25.0, 2.5e-4, highest_mode_frequency=400.0, filter_cutoff=300.0)) == 3
+    assert irr.resolution_limits(corr, 25.0, 2e-4, highest_mode_frequency=600.0) == []
+
+
 def test_simulate_options_build_the_sum(capsys):
     args = cli.build_parser().parse_args([
         "simulate", "--irregularity", "fra6", "--roughness", "--roughness", "seed=3,offset=-5",

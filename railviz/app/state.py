@@ -739,34 +739,32 @@ def resolution_notes(inputs: SimulationInputs, filter_cutoff: float | None) -> l
     """What the time step, the rail modes or the filter of a run cannot resolve of its
     irregularity's band, in the controls' units (µs, mm, Hz).
 
-    Made from railviz's own numbers, not from its sentences: the highest frequency the band
-    excites (:func:`railviz.irregularity.excitation_frequency`, speed ÷ shortest wavelength),
-    the steps per period a run needs (``railviz.simulation.STEPS_PER_WAVELENGTH``), the highest
-    rail mode (:func:`railviz.rail_modes`) and the acceleration filter ``filter_cutoff`` [Hz]
-    (None: unfiltered). The checks are those of ``Result.description["resolution"]``, which
-    says the same in SI units.
+    The limits are railviz's own (:func:`railviz.irregularity.resolution_limits`, the checks
+    behind ``Result.description["resolution"]``, which says the same in SI units); only the
+    words and the units are the dashboard's. ``filter_cutoff`` [Hz] is the run's acceleration
+    filter (None: unfiltered).
     """
-    irregularity = inputs.irregularity
-    f_max = rv_irregularity.excitation_frequency(irregularity, inputs.speed) if irregularity is not None else 0.0
-    if f_max == 0.0:
+    if inputs.irregularity is None:
         return []
-    dt = float(inputs.options["dt"])
-    where = (f"The shortest wavelength of the irregularity, {irregularity.shortest_wavelength / MM:.3g} mm, "
-             f"excites {f_max:.4g} Hz at {m_s_to_kmh(inputs.speed):.4g} km/h")
-    notes = []
-    dt_needed = 1.0 / (STEPS_PER_WAVELENGTH * f_max)
-    if dt > dt_needed * (1.0 + 1e-9):
-        notes.append(f"{where}: a time step of {dt / US:g} µs gives {1.0 / (dt * f_max):.2g} steps per period "
-                     f"(needs {STEPS_PER_WAVELENGTH}); use a time step of at most {math.floor(dt_needed / US):g} "
-                     "µs or leave the shorter wavelengths out.")
-    highest_mode = float(np.max(railviz.rail_modes(inputs.track).angular_frequency)) / (2.0 * math.pi)
-    if highest_mode < f_max:
-        notes.append(f"{where}, but the highest rail mode is at {highest_mode:.4g} Hz: use more rail modes "
-                     "(Advanced) or leave the shorter wavelengths out.")
-    if filter_cutoff is not None and float(filter_cutoff) < f_max:
-        notes.append(f"{where}, above the {float(filter_cutoff):g} Hz acceleration filter: raise the acceleration "
-                     "filter (Advanced) to see the whole band.")
-    return notes
+    limits = rv_irregularity.resolution_limits(
+        inputs.irregularity, inputs.speed, float(inputs.options["dt"]),
+        rail_modes=railviz.rail_modes(inputs.track), filter_cutoff=filter_cutoff,
+        steps_per_period=STEPS_PER_WAVELENGTH)
+    return [_resolution_note(limit) for limit in limits]
+
+
+def _resolution_note(limit) -> str:
+    where = (f"The shortest wavelength of the irregularity, {limit.wavelength / MM:.3g} mm, "
+             f"excites {limit.frequency:.4g} Hz at {m_s_to_kmh(limit.speed):.4g} km/h")
+    if limit.kind == "time_step":
+        return (f"{where}: a time step of {limit.value / US:g} µs gives {limit.steps_given:.2g} steps per "
+                f"period (needs {limit.steps_per_period}); use a time step of at most "
+                f"{math.floor(limit.needed / US):g} µs or leave the shorter wavelengths out.")
+    if limit.kind == "rail_modes":
+        return (f"{where}, but the highest rail mode is at {limit.value:.4g} Hz: use more rail modes "
+                "(Advanced) or leave the shorter wavelengths out.")
+    return (f"{where}, above the {limit.value:g} Hz acceleration filter: raise the acceleration "
+            "filter (Advanced) to see the whole band.")
 
 
 # --- key numbers ----------------------------------------------------------------------------------
