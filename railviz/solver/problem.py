@@ -197,13 +197,25 @@ class Problem:
         out[nk + ns:] = ob
         return out
 
+    def static_solve(self, f: np.ndarray) -> np.ndarray:
+        """``K_t^-1 f``: track displacements under track loads ``f`` [N, modal], to rounding.
+
+        The structured solve alone leaves a relative residual of about 1e-9 (its low-rank
+        corrections); one step of iterative refinement on the exact ``K_t`` takes it to
+        rounding. The start state's accelerations are the residual's, so this keeps the start
+        free of a spurious transient in the high rail modes.
+        """
+        op = self.operator((0.0, 0.0, 1.0))
+        u = solve(op, f)
+        return u + solve(op, f - self.track_forces(u))
+
     def static_track(self, x_wheels, loads) -> np.ndarray:
         """Track displacements under gravity and static wheel loads at ``x_wheels`` [m]."""
         f = self.track_gravity()
         nk = self.modes.n_modes
         if len(x_wheels):
             f[:nk] += self.shapes(x_wheels).T @ np.asarray(loads, dtype=float)
-        return solve(self.operator((0.0, 0.0, 1.0)), f)
+        return self.static_solve(f)
 
     def static_state(self, x_wheels, z0_row) -> np.ndarray:
         """Static equilibrium with the wheels at ``x_wheels``: displacements of all DOFs."""
@@ -250,9 +262,8 @@ class Problem:
         y = np.zeros((self.n_track_dofs, nw))
         y[:nk] = self.shapes(x_wheels).T
         b = rhs_t + y @ (kh * a_inv_rhs[wheel_rows])
-        op = self.operator((0.0, 0.0, 1.0))
-        k_inv_b = solve(op, b)
-        k_inv_y = np.column_stack([solve(op, y[:, j]) for j in range(nw)])
+        k_inv_b = self.static_solve(b)
+        k_inv_y = np.column_stack([self.static_solve(y[:, j]) for j in range(nw)])
         cap = np.eye(nw) + xi @ (y.T @ k_inv_y)
         du_t = k_inv_b - k_inv_y @ np.linalg.solve(cap, xi @ (y.T @ k_inv_b))
         du_v = a_inv_rhs + a_inv_w @ (kh * (y.T @ du_t))
@@ -336,12 +347,11 @@ def track_reference(problem: Problem, position: float, sleeper: int):
     """
     sup, nk = problem.supports, problem.modes.n_modes
     xs = sup.x
-    op = problem.operator((0.0, 0.0, 1.0))
-    u_sw = solve(op, problem.track_gravity())
+    u_sw = problem.static_solve(problem.track_gravity())
     functional = np.zeros(problem.n_track_dofs)
     functional[:nk] = sup.kp[sleeper] * problem.shapes([xs[sleeper]])[0]
     functional[nk + sleeper] = -sup.kp[sleeper]
-    w = solve(op, functional)
+    w = problem.static_solve(functional)
     spacing = problem.track.sleeper_spacing
     half = _INFLUENCE_HALF_WIDTH_BAYS * spacing
     lo, hi = max(0.0, xs[sleeper] - half), min(problem.track.length, xs[sleeper] + half)
