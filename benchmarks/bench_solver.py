@@ -11,6 +11,14 @@ O(n_wheels K) for the mode shapes under the wheels.
 Train: 6 x ALn 688 at 90 km/h on FRA class 6, on the section fitted so that every wheel passes
 mid-track inside the measuring window.
 
+Dashboard (``--skip-dashboard`` to leave out): the dashboard's default run (ALn 688 on
+Alcamo-Marsala, FRA 6, as its controls build it) at 90, then 95, then 100 km/h, against the
+same run repeated: a change of speed reuses the assembled problem, the static start and the
+static references the solver keeps (:func:`railviz.solver.clear_caches` forgets them).
+
+The validation case is timed both from scratch (the solver's caches cleared before each run:
+a new case in a warm process; this is the figure held against the target) and repeated.
+
 Baseline (``--baseline``): the same equations (eq. 22 with Hertz contact) in first-order form,
 integrated by ``scipy.integrate.solve_ivp`` over a short span, with its tolerance tightened until
 it is as accurate as railviz's Newmark at dt = 1e-4 s; its cost extrapolated to the whole pass.
@@ -18,7 +26,9 @@ it is as accurate as railviz's Newmark at dt = 1e-4 s; its cost extrapolated to 
 The machine may be shared: figures are printed with the load average, and CPU time (which
 counts only this process) beside wall time.
 
-Run:  python benchmarks/bench_solver.py  [--baseline] [--skip-train]
+Run:  python benchmarks/bench_solver.py  [--baseline] [--skip-train] [--skip-dashboard]
+
+Run with ``PYTHONPATH`` pointing at another checkout to time that code in the same minute.
 """
 
 from __future__ import annotations
@@ -37,6 +47,10 @@ import railviz.simulation
 from railviz import assembly, presets, solver
 from railviz.irregularity import RandomProfile
 from railviz.simulation import run_layout
+
+
+#: Forgets the solver's kept problems and start states (absent in older checkouts).
+clear_caches = getattr(solver, "clear_caches", lambda: None)
 
 
 def load() -> str:
@@ -64,18 +78,29 @@ def timed(fn):
     return out, time.perf_counter() - w, time.process_time() - c
 
 
+def best_of(fn, runs=5, fresh=False):
+    """(first result, best wall, best CPU) of ``runs`` calls; ``fresh``: caches cleared first."""
+    out = []
+    for _ in range(runs):
+        if fresh:
+            clear_caches()
+        out.append(timed(fn))
+    return out[0][0], min(r[1] for r in out), min(r[2] for r in out)
+
+
 def paper_case():
     vehicle, track = presets.vehicle("ALn688"), presets.track("alcamo-marsala")
     irr = RandomProfile("fra6", seed=1)
     railviz.simulate(vehicle, track, 25.0, irr)  # warm (JIT cache, first allocations)
-    runs = [timed(lambda: railviz.simulate(vehicle, track, 25.0, irr)) for _ in range(5)]
-    res = runs[0][0]
-    wall = min(r[1] for r in runs)
-    cpu = min(r[2] for r in runs)
+    case = lambda: railviz.simulate(vehicle, track, 25.0, irr)  # noqa: E731
+    res, wall, cpu = best_of(case, fresh=True)
+    _, wall_rep, cpu_rep = best_of(case)
     rep = res.report
     print(f"validation case: {res.n_dof} DOF, {rep.steps} steps; {load()}")
-    print(f"  whole run, set-up included, best of 5: wall {wall:.3f} s, CPU {cpu:.3f} s "
-          f"(target <= 0.25 s)")
+    print(f"  whole run, set-up included, from scratch, best of 5: wall {wall:.3f} s, "
+          f"CPU {cpu:.3f} s (target <= 0.25 s)")
+    print(f"  the same run repeated (problem and start kept): wall {wall_rep:.3f} s, "
+          f"CPU {cpu_rep:.3f} s")
     print(f"  time-stepping loop: {rep.integration_time:.3f} s wall = "
           f"{rep.time_per_step * 1e6:.1f} us per step; "
           f"{rep.contact_iterations / rep.steps:.2f} contact iterations per step")
@@ -83,8 +108,38 @@ def paper_case():
     return res
 
 
+def dashboard_case():
+    """The dashboard's default run at 90, 95, 100 km/h against the same run repeated (CPU)."""
+    from railviz.app.state import SimulationControls, build_inputs
+
+    settings = SimulationControls().settings()
+
+    def run_at(kmh):
+        inputs = build_inputs(dict(settings, speed_kmh=kmh))
+        return railviz.simulate(inputs.train, inputs.track, inputs.speed, inputs.irregularity,
+                                **inputs.options)
+
+    run_at(90.0)
+    _, _, same = best_of(lambda: run_at(90.0))
+    changes = []
+    for _ in range(3):
+        clear_caches()
+        run_at(90.0)
+        changes.append([timed(lambda k=k: run_at(k))[2] for k in (95.0, 100.0)])
+    change = min(min(c) for c in changes)
+    _, _, scratch = best_of(lambda: run_at(95.0), runs=3, fresh=True)
+    res = run_at(100.0)
+    setup = res.report.wall_time - res.report.integration_time
+    print(f"dashboard default run (ALn 688, alcamo-marsala, FRA 6, {res.report.steps} steps at "
+          f"100 km/h), CPU per run, best of 3-5; {load()}")
+    print(f"  the same run repeated {same:.3f} s; speed 90 -> 95 -> 100 km/h {change:.3f} s "
+          f"per change; from scratch {scratch:.3f} s; set-up and result of a change "
+          f"{setup * 1e3:.1f} ms wall")
+
+
 def phases(vehicle, track, irr):
-    """The set-up phases separately (CPU time)."""
+    """The set-up phases separately, from scratch (CPU time)."""
+    clear_caches()
     train = railviz.Train(vehicles=(vehicle,))
     x0, n, _ = run_layout(train, track, 25.0, 1e-4)
     _, _, c_irr = timed(lambda: irr.deviation_along(x0, 25.0 * 1e-4, n + 1))
@@ -193,6 +248,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline", action="store_true", help="run the solve_ivp baseline")
     ap.add_argument("--skip-train", action="store_true", help="skip the 6-car train")
+    ap.add_argument("--skip-dashboard", action="store_true",
+                    help="skip the dashboard's change of speed")
     ap.add_argument("--span", type=float, default=0.02, help="baseline span [s]")
     args = ap.parse_args(argv)
     print("railviz", railviz.__version__, time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()))
@@ -201,6 +258,8 @@ def main(argv=None):
     with threadpool_limits(1):
         res = paper_case()
         per_step_cost()
+        if not args.skip_dashboard:
+            dashboard_case()
         if not args.skip_train:
             train_case()
         if not args.baseline:

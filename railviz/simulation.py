@@ -422,20 +422,20 @@ def measuring_window(positions: np.ndarray, length: float, distance: float):
 def _start_state(problem, initial, speed, x0, z0_start, irregularity):
     """Displacements and velocities of all DOFs at t = 0 (see the module docstring)."""
     if initial == "static":
-        u0 = problem.static_state(x0, z0_start)
         # Velocity of the equilibrium carried along at the train's speed: a forward difference
         # over a fixed small travel (independent of dt; forward so that a measured profile
         # covering exactly the wheels' path is enough).
         eps = 1e-4 * problem.track.sleeper_spacing
         xs = x0 + eps
         zs = _irregularity_under_wheels(irregularity, xs[None, :], np.array([eps]))[0]
-        v0 = speed * (problem.static_state(xs, zs) - u0) / eps
         # Moving at V, the dampers carry C v0; shift the state so that the springs balance it
         # (the steady moving-load state to first order in V, contact linearised at the static
         # load). Without this the unbalanced damper forces give the light rail a spurious
         # acceleration proportional to V at the start. Inertia of the moving deflection
         # (order V^2) is left out: balancing it too disturbs the wheel loads more than it helps.
-        return u0 + problem.damper_balance(x0, v0), v0
+        # Both are linear in V, so the problem keeps them per unit speed for the next run.
+        u_static, slope, balance = problem.moving_static_state(x0, z0_start, zs, eps)
+        return u_static + speed * balance, speed * slope
     # At rest with every spring unstretched and the wheels just touching the (irregular) rail:
     # the paper's "null initial conditions", made consistent with the profile.
     u0 = np.zeros(problem.n_dof)
@@ -960,7 +960,7 @@ def _result(run, points, integrator, rec, options) -> Result:
         vehicle_displacement=rec.vehicle_displacement,
         vehicle_acceleration=rec.vehicle_acceleration,
         irregularity=run.z0,
-        static_wheel_loads=pr.loads,
+        static_wheel_loads=pr.loads.copy(),
         n_dof=pr.n_dof,
         speed=run.speed,
         filter_cutoff=cutoff,

@@ -4,6 +4,13 @@ Everything here is numba code working on named tuples of arrays (built in
 :mod:`railviz.solver.operators` and :mod:`railviz.solver.integrator`), so that a new output or a
 second rail model changes what is in a tuple, never the loop's signature. The kernels release
 the interpreter lock (``nogil``) and are cached on disk.
+
+The helpers of the time-step loop are inlined into it (``inline="always"``): a call that takes
+the track operator's tuple of some sixty arrays costs a reference-count update of each, which
+was a quarter of a step. The dense fall-back's helpers stay out of line. Sums may be reordered
+(``fastmath`` reassociation and fused multiply-adds, never the finite-math assumptions the
+divergence check relies on): the start state is exact to rounding, so results move by about
+1e-10 of their size.
 """
 
 from __future__ import annotations
@@ -38,7 +45,8 @@ State = namedtuple("State", ["uv", "vv", "av", "q", "vq", "aq", "s", "vs", "a_s"
 Records = namedtuple("Records", ["p", "delta", "uv", "av", "rail_d", "rail_a",
                                  "sleeper_d", "sleeper_a", "pad_force"])
 
-_NB = dict(cache=True, nogil=True)
+#: Reassociation and fused multiply-adds only: no "nnan"/"ninf" (the loop checks finiteness).
+_NB = dict(cache=True, nogil=True, fastmath={"reassoc", "contract"})
 
 
 @numba.njit(inline="always", **_NB)
@@ -96,11 +104,40 @@ def _matvec(a, x, out):
         out[i] = _dot(a, i, x)
 
 
+@numba.njit(inline="always", **_NB)
+def _scatter_runs(op, weight, x, out):
+    """``out[j(n)] += weight[n] x[n]`` over the modes folding onto a DST index ``j > 0``.
+
+    The modes come in runs of consecutive ``n`` whose ``j`` steps by +1 or -1, so each run is
+    a contiguous (vectorised) loop instead of one indexed update per mode."""
+    for r in range(op.run_start.shape[0]):
+        n0, j0, count = op.run_start[r], op.run_j0[r], op.run_length[r]
+        if op.run_step[r] > 0:
+            for i in range(count):
+                out[j0 + i] += weight[n0 + i] * x[n0 + i]
+        else:
+            for i in range(count):
+                out[j0 - i] += weight[n0 + i] * x[n0 + i]
+
+
+@numba.njit(inline="always", **_NB)
+def _gather_runs(op, weight, y, out):
+    """``out[n] -= weight[n] y[j(n)]`` over the runs of :func:`_scatter_runs`."""
+    for r in range(op.run_start.shape[0]):
+        n0, j0, count = op.run_start[r], op.run_j0[r], op.run_length[r]
+        if op.run_step[r] > 0:
+            for i in range(count):
+                out[n0 + i] -= weight[n0 + i] * y[j0 + i]
+        else:
+            for i in range(count):
+                out[n0 + i] -= weight[n0 + i] * y[j0 - i]
+
+
 # ----------------------------------------------------------------------------------------
 # Track solves and forces, on stored (transformed) track vectors
 # ----------------------------------------------------------------------------------------
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _block_solve(op, rq, rs, rb, aq, a_s, a_b, rho, force):
     """``S1^-1 r``: independent per-j blocks, the end sleepers directly, and the chain ends.
 
@@ -111,10 +148,7 @@ def _block_solve(op, rq, rs, rb, aq, a_s, a_b, rho, force):
     mb = op.m_bays
     nk = rq.shape[0]
     rho[:] = 0.0
-    for n in range(nk):
-        j = op.group[n]
-        if j > 0:
-            rho[j] += op.run_weight[n] * rq[n]
+    _scatter_runs(op, op.run_weight, rq, rho)
     for i in (0, mb):
         if op.two_layer:
             a_s[i] = op.end_inv[0] * rs[i]
@@ -157,10 +191,11 @@ def _block_solve(op, rq, rs, rb, aq, a_s, a_b, rho, force):
         a_s[mb] -= op.end_inv[1] * z3
         a_b[mb] -= op.end_inv[2] * z3
     for n in range(nk):
-        aq[n] = op.d[n] * (rq[n] - op.coupling[n] * force[op.group[n]])
+        aq[n] = op.d[n] * rq[n]
+    _gather_runs(op, op.run_weight, force, aq)
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _low_rank_dot(rows, lo, hi, xq, xs, xb, two_layer, out):
     """``rows x`` for low-rank rows (r, n), nonzero on ``[lo, hi)``, and a split track vector."""
     nk, ns = xq.shape[0], xs.shape[0]
@@ -177,7 +212,7 @@ def _low_rank_dot(rows, lo, hi, xq, xs, xb, two_layer, out):
         out[l] = acc
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _low_rank_sub(rows, lo, hi, z, aq, a_s, a_b, two_layer, full):
     """Subtract ``rows^T z`` (the modal part only unless ``full``)."""
     nk, ns = aq.shape[0], a_s.shape[0]
@@ -196,7 +231,7 @@ def _low_rank_sub(rows, lo, hi, z, aq, a_s, a_b, two_layer, full):
                     a_b[i] -= row[nk + ns + i] * zl
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _woodbury(op, rq, rs, rb, aq, a_s, a_b, full, tmp, z):
     """Apply the low-rank correction ``- W E W^T r`` to ``a = S0^-1 r``."""
     if op.w_rows.shape[0] == 0:
@@ -224,7 +259,7 @@ def _dense_solve(op, rq, rs, rb, aq, a_s, a_b, full):
             a_b[:] = y[nk + ns:]
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _solve(op, rq, rs, rb, aq, a_s, a_b, full, rho, force, tmp, z):
     """``S^-1 r`` on split stored vectors (the modal part only unless ``full``)."""
     if not op.grid:
@@ -255,7 +290,7 @@ def solve_stored(op, x):
     return out
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _chain_end_forces(op, b, vb, rb):
     """Subtract the shear springs to the end ballast masses, ``U_e (K_e U_e^T b + C_e ...)``."""
     mb = op.m_bays
@@ -282,32 +317,37 @@ def _chain_end_forces(op, b, vb, rb):
 
 
 @numba.njit(**_NB)
+def _dense_track_rhs(op, q, vq, s, vs, b, vb, rq, rs, rb):
+    """:func:`_track_rhs` of the dense fall-back (kept out of line: it is not the fast path)."""
+    nk, ns = q.shape[0], s.shape[0]
+    grav = op.gravity_t
+    n = grav.shape[0]
+    u = np.empty(n)
+    v = np.empty(n)
+    u[:nk], v[:nk] = q, vq
+    u[nk:nk + ns], v[nk:nk + ns] = s, vs
+    if not op.two_layer:
+        u[nk + ns:], v[nk + ns:] = b, vb
+    r = grav - np.dot(op.dense_k, u) - np.dot(op.dense_c, v)
+    rq[:] = r[:nk]
+    rs[:] = r[nk:nk + ns]
+    if not op.two_layer:
+        rb[:] = r[nk + ns:]
+
+
+@numba.njit(inline="always", **_NB)
 def _track_rhs(op, q, vq, s, vs, b, vb, rq, rs, rb, wr, wv, pad, tmp, tmp2):
     """``F - C v - K u`` of the track on stored vectors (no contact forces)."""
     nk, ns = q.shape[0], s.shape[0]
     grav = op.gravity_t
     if not op.grid:
-        n = grav.shape[0]
-        u = np.empty(n)
-        v = np.empty(n)
-        u[:nk], v[:nk] = q, vq
-        u[nk:nk + ns], v[nk:nk + ns] = s, vs
-        if not op.two_layer:
-            u[nk + ns:], v[nk + ns:] = b, vb
-        r = grav - np.dot(op.dense_k, u) - np.dot(op.dense_c, v)
-        rq[:] = r[:nk]
-        rs[:] = r[nk:nk + ns]
-        if not op.two_layer:
-            rb[:] = r[nk + ns:]
+        _dense_track_rhs(op, q, vq, s, vs, b, vb, rq, rs, rb)
         return
     mb = op.m_bays
     wr[:] = 0.0
     wv[:] = 0.0
-    for n in range(nk):
-        j = op.group[n]
-        if j > 0:
-            wr[j] += op.coupling[n] * q[n]
-            wv[j] += op.coupling[n] * vq[n]
+    _scatter_runs(op, op.coupling, q, wr)
+    _scatter_runs(op, op.coupling, vq, wv)
     for i in range(ns):
         end = i == 0 or i == mb
         if end:
@@ -326,7 +366,8 @@ def _track_rhs(op, q, vq, s, vs, b, vb, rq, rs, rb, wr, wv, pad, tmp, tmp2):
         rs[i] = grav[nk + i] + pd - bal
     pad[0] = 0.0
     for n in range(nk):
-        rq[n] = grav[n] - op.om2[n] * q[n] - op.coupling[n] * pad[op.group[n]]
+        rq[n] = grav[n] - op.om2[n] * q[n]
+    _gather_runs(op, op.coupling, pad, rq)
     if op.end_e.shape[0] > 0:
         _chain_end_forces(op, b, vb, rb)
     r = op.u_rows.shape[0]
@@ -365,6 +406,18 @@ def _subtract_symmetric(matrix, a, b, value):
 
 
 @numba.njit(inline="always", **_NB)
+def _subtract_gram(matrix, left, right):
+    """Subtract ``left^T right`` (symmetric by construction) from ``matrix``: the lower
+    triangle is summed and mirrored."""
+    for a in range(matrix.shape[0]):
+        for b in range(a + 1):
+            acc = 0.0
+            for l in range(left.shape[0]):
+                acc += left[l, a] * right[l, b]
+            _subtract_symmetric(matrix, a, b, acc)
+
+
+@numba.njit(inline="always", **_NB)
 def _table_row(xi, step, table, out):
     """Cubic Hermite interpolation of every column of ``table`` (values, then slopes) at xi."""
     nc = out.shape[0]
@@ -374,10 +427,11 @@ def _table_row(xi, step, table, out):
                   + h11 * table[m + 1, nc + c])
 
 
-def flexibility_work_size(op, n_wheels: int) -> int:
+@numba.njit(**_NB)
+def flexibility_work_size(op, n_wheels):
     """Length of the scratch array :func:`_track_flexibility` needs."""
     return (2 * n_wheels + 14 + 2 * op.psi_value.shape[0] * n_wheels
-            + 2 * op.extra_tau.shape[0] * n_wheels)
+            + 4 * op.extra_tau.shape[0] * n_wheels)
 
 
 @numba.njit(**_NB)
@@ -401,7 +455,7 @@ def _flex_pairs(op, x0, pairs):
             pairs[2, a, b] = -0.5 * sd * vd[4]
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _flexibility_by_pairs(op, xw, cph, sph, vs, pairs, flex):
     """The tabulated part of :func:`_track_flexibility` with the terms in the wheels'
     distances from :func:`_flex_pairs`."""
@@ -422,6 +476,19 @@ def _flexibility_by_pairs(op, xw, cph, sph, vs, pairs, flex):
 
 
 @numba.njit(**_NB)
+def _dense_flexibility(op, rail, sk, flex):
+    """:func:`_track_flexibility` of the dense fall-back (out of line, not the fast path)."""
+    nk, nw = rail.amp.shape[0], flex.shape[0]
+    ywt = np.empty((nk, nw))
+    for n in range(nk):
+        for w in range(nw):
+            ywt[n, w] = rail.amp[n] * sk[rail.kidx[n], w]
+    full = np.dot(np.ascontiguousarray(ywt.T),
+                  np.dot(np.ascontiguousarray(op.dense_inv[:nk, :nk]), ywt))
+    flex[:, :] = 0.5 * (full + full.T)  # exactly symmetric, as the grid solve's
+
+
+@numba.njit(inline="always", **_NB)
 def _track_flexibility(op, rail, xw, sk, flex, work, per_run, pairs):
     """``Y_w^T S^-1_qq Y_w``: rail displacement at each wheel per unit force at each wheel.
 
@@ -432,14 +499,8 @@ def _track_flexibility(op, rail, xw, sk, flex, work, per_run, pairs):
     ``per_run``: ``pairs`` (else they are evaluated here).
     """
     nw = xw.shape[0]
-    nk = rail.amp.shape[0]
     if not op.grid:
-        ywt = np.empty((nk, nw))
-        for n in range(nk):
-            for w in range(nw):
-                ywt[n, w] = rail.amp[n] * sk[rail.kidx[n], w]
-        full = np.dot(np.ascontiguousarray(ywt.T), np.dot(np.ascontiguousarray(op.dense_inv[:nk, :nk]), ywt))
-        flex[:, :] = 0.5 * (full + full.T)  # exactly symmetric, as the grid solve's
+        _dense_flexibility(op, rail, sk, flex)
         return
     length = op.length
     step = op.table_step
@@ -453,8 +514,11 @@ def _track_flexibility(op, rail, xw, sk, flex, work, per_run, pairs):
     psi = work[at:at + r * nw].reshape((r, nw))
     epsi = work[at + r * nw:at + 2 * r * nw].reshape((r, nw))
     at += 2 * r * nw
-    main = work[at:at + nx * nw].reshape((nx, nw))
-    extra = work[at + nx * nw:at + 2 * nx * nw].reshape((nx, nw))
+    # rows: the extra modes' part of each group, then the main part (the left factors of the
+    # Gram update below); then its right factors
+    left = work[at:at + 2 * nx * nw].reshape((2 * nx, nw))
+    right = work[at + 2 * nx * nw:at + 4 * nx * nw].reshape((2 * nx, nw))
+    extra, main = left[:nx], left[nx:]
     for a in range(nw):
         ph = op.phase_scale * xw[a]
         cph[a] = math.cos(ph)
@@ -491,13 +555,13 @@ def _track_flexibility(op, rail, xw, sk, flex, work, per_run, pairs):
             else:
                 for w in range(nw):
                     main[slot, w] += c * sk[k, w]
-        for a in range(nw):
-            for b in range(a + 1):
-                acc = 0.0
-                for j in range(nx):
-                    acc += op.extra_tau[j] * (extra[j, a] * (main[j, b] + extra[j, b])
-                                              + main[j, a] * extra[j, b])
-                _subtract_symmetric(flex, a, b, acc)
+        # the groups' change: tau_j (V_j(a) V_j(b) - M_j(a) M_j(b)), V_j = M_j + E_j, as
+        # sum_j E_j(a) tau_j V_j(b) + M_j(a) tau_j E_j(b) (no cancellation for small E_j)
+        for j in range(nx):
+            for w in range(nw):
+                right[j, w] = op.extra_tau[j] * (main[j, w] + extra[j, w])
+                right[nx + j, w] = op.extra_tau[j] * extra[j, w]
+        _subtract_gram(flex, left, right)
     if r == 0:
         return
     for l in range(r):
@@ -510,19 +574,14 @@ def _track_flexibility(op, rail, xw, sk, flex, work, per_run, pairs):
             e = op.flex_e[l, m]
             for w in range(nw):
                 epsi[l, w] += e * psi[m, w]
-    for a in range(nw):
-        for b in range(a + 1):
-            acc = 0.0
-            for l in range(r):
-                acc += psi[l, a] * epsi[l, b]
-            _subtract_symmetric(flex, a, b, acc)
+    _subtract_gram(flex, psi, epsi)
 
 
 # ----------------------------------------------------------------------------------------
 # Small dense solve for the contact Newton iteration
 # ----------------------------------------------------------------------------------------
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _small_solve(m, x):
     """Solve ``m y = x`` by Gaussian elimination with partial pivoting, in place: ``x``
     becomes ``y``, ``m`` is overwritten."""
@@ -569,7 +628,7 @@ def _compression(zfree, flex, z0row, p, out):
             out[a] -= flex[b, a] * pb
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _newton_contact(zfree, flex, hertz, z0row, p, tol, max_iter, resid, deriv, jac):
     """Contact forces ``P = C_H max(0, zfree - Z0 - flex P)^(3/2)`` by Newton; iterations."""
     nw = p.shape[0]
@@ -603,21 +662,21 @@ def _newton_contact(zfree, flex, hertz, z0row, p, tol, max_iter, resid, deriv, j
 # The time-step loop
 # ----------------------------------------------------------------------------------------
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _predict(x, v, a, dt, pdt2, pgdt, xt, vt):
     for i in range(x.shape[0]):
         xt[i] = x[i] + dt * v[i] + pdt2 * a[i]
         vt[i] = v[i] + pgdt * a[i]
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _correct(xt, vt, a, bdt2, gdt, x, v):
     for i in range(x.shape[0]):
         x[i] = xt[i] + bdt2 * a[i]
         v[i] = vt[i] + gdt * a[i]
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _wheel_sines(rail, xw, sk, c2):
     """``sk[k, j] = sin(k pi x_j / l)`` under the wheels, by the Chebyshev recurrence.
 
@@ -649,7 +708,7 @@ def _wheel_sines(rail, xw, sk, c2):
             sk[k, j] = c2[j] * sk[k - 1, j] - sk[k - 2, j]
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _rail_at_wheels(rail, uq, sk, by_k, zr):
     """``zr[j] = sum_n Y_n(x_j) uq[n]``, summed per wavenumber: ``O(K + k_max n_w)``."""
     by_k[:] = 0.0
@@ -662,7 +721,7 @@ def _rail_at_wheels(rail, uq, sk, by_k, zr):
             zr[j] += c * sk[k, j]
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _add_wheel_forces(rail, p, sk, by_k, rq):
     """``rq[n] += sum_j Y_n(x_j) p[j]``, summed per wavenumber."""
     for k in range(1, rail.kmax + 1):
@@ -671,7 +730,7 @@ def _add_wheel_forces(rail, p, sk, by_k, rq):
         rq[n] += rail.amp[n] * by_k[rail.kidx[n]]
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _vehicle_free(veh, ut, vt, av0, rv):
     """Vehicle accelerations without contact forces, ``S_v^-1 (F - C v~ - K u~)``; ``rv``
     scratch of 10."""
@@ -688,7 +747,7 @@ def _vehicle_free(veh, ut, vt, av0, rv):
             av0[iv, r] = acc
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _record(row, probes, st, records, flex, zfree, z0row, work):
     """Store the time histories of this step; ``work`` scratch of shape (3, n_points)."""
     nw = st.p.shape[0]
@@ -711,7 +770,7 @@ def _record(row, probes, st, records, flex, zfree, z0row, work):
             probes.cp[o] * (wd[o] - vs[o]))
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _finite_step(st, records, row, p_ref):
     for a in range(st.p.shape[0]):
         if not math.isfinite(st.p[a]) or st.p[a] > 1e3 * p_ref:
@@ -727,7 +786,7 @@ def _finite_step(st, records, row, p_ref):
     return True
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _contact_setup(veh, ut_v, bdt2, av0, zr, zfree, flex):
     """Free compression at each contact and the total flexibility (track + wheel) [m/N]."""
     nw = zfree.shape[0]
@@ -771,8 +830,7 @@ def advance(step0, n_steps, scheme, rail, op, veh, contact, probes, st, records,
     resid, deriv, jac = np.empty(nw), np.empty(nw), np.empty((nw, nw))
     rv, c2 = np.empty(10), np.empty(nw)
     rec_work = np.empty((3, probes.kp.shape[0]))
-    flex_work = np.zeros(2 * nw + 14 + 2 * op.psi_value.shape[0] * nw
-                         + 2 * op.extra_tau.shape[0] * nw)
+    flex_work = np.zeros(flexibility_work_size(op, nw))
     # a train: the terms in the wheels' constant distances once per call (one vehicle: as
     # cheap to evaluate each step)
     per_run = contact.pairs.shape[1] == nw

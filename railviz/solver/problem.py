@@ -24,14 +24,63 @@ from railviz.track import Track
 from railviz.vehicle import STANDARD_GRAVITY, Train
 
 __all__ = ["Problem", "assemble", "track_rail_modes", "support_arrays", "track_reference",
-           "characteristic_length", "end_distance"]
+           "characteristic_length", "end_distance", "clear_caches", "BoundedCache"]
+
+
+class BoundedCache:
+    """A least-recently-used mapping of at most ``size`` entries, safe to share between threads.
+
+    A value is built outside the lock (two threads asking for the same missing key may both
+    build it; the values are equal, the last one is kept).
+    """
+
+    def __init__(self, size: int):
+        self.size = int(size)
+        self._items: OrderedDict = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get_or_build(self, key, build):
+        """The value kept for ``key``, or ``build()`` (then kept)."""
+        with self._lock:
+            if key in self._items:
+                self._items.move_to_end(key)
+                return self._items[key]
+        value = build()
+        with self._lock:
+            self._items[key] = value
+            self._items.move_to_end(key)
+            while len(self._items) > self.size:
+                self._items.popitem(last=False)
+        return value
+
+    def clear(self) -> None:
+        """Forget every entry."""
+        with self._lock:
+            self._items.clear()
+
+    def __len__(self) -> int:
+        return len(self._items)
 
 
 #: Track operators kept between runs (a study runs many cases on the same track): the most
 #: recently used, keyed by a digest of everything they are built from.
 OPERATOR_CACHE_SIZE = 8
-_OPERATORS: OrderedDict = OrderedDict()
-_OPERATORS_LOCK = threading.Lock()
+_OPERATORS = BoundedCache(OPERATOR_CACHE_SIZE)
+#: Assembled problems kept between runs (the dashboard reruns the same train and track at
+#: another speed): the most recently used, keyed by train, track, mode count and gravity.
+PROBLEM_CACHE_SIZE = 4
+_PROBLEMS = BoundedCache(PROBLEM_CACHE_SIZE)
+#: Per problem: most operators (one per time-step setting, and the static one) and most start
+#: states and static references kept.
+_PROBLEM_OPERATORS = 4
+_PROBLEM_STATES = 16
+
+
+def clear_caches() -> None:
+    """Forget every kept problem, operator, start state and static reference (for timing a
+    run from scratch; results do not depend on the caches)."""
+    _OPERATORS.clear()
+    _PROBLEMS.clear()
 
 
 def _operator_key(sup: SupportArrays, modes: RailModes, coeffs, gravity_load, fold) -> bytes:
@@ -50,17 +99,8 @@ def cached_track_operator(sup: SupportArrays, modes: RailModes, coeffs, gravity_
     """:func:`~railviz.solver.operators.build_track_operator`, kept for the next run on the
     same track (:data:`OPERATOR_CACHE_SIZE` operators; thread safe)."""
     key = _operator_key(sup, modes, coeffs, gravity_load, fold_chain_ends)
-    with _OPERATORS_LOCK:
-        op = _OPERATORS.get(key)
-        if op is not None:
-            _OPERATORS.move_to_end(key)
-            return op
-    op = build_track_operator(sup, modes, coeffs, gravity_load, fold_chain_ends=fold_chain_ends)
-    with _OPERATORS_LOCK:
-        _OPERATORS[key] = op
-        while len(_OPERATORS) > OPERATOR_CACHE_SIZE:
-            _OPERATORS.popitem(last=False)
-    return op
+    return _OPERATORS.get_or_build(key, lambda: build_track_operator(
+        sup, modes, coeffs, gravity_load, fold_chain_ends=fold_chain_ends))
 
 
 def track_rail_modes(track: Track, n_modes: int | None = None) -> RailModes:
@@ -123,7 +163,10 @@ class Problem:
     loads: np.ndarray
     gravity: float
     rail_load: np.ndarray
-    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+    _operators: BoundedCache = field(default_factory=lambda: BoundedCache(_PROBLEM_OPERATORS),
+                                     repr=False, compare=False)
+    _states: BoundedCache = field(default_factory=lambda: BoundedCache(_PROBLEM_STATES),
+                                  repr=False, compare=False)
 
     @property
     def n_vehicle_dofs(self) -> int:
@@ -144,23 +187,17 @@ class Problem:
     def operator(self, coeffs) -> TrackOperator:
         """The factorised ``a_m M + a_c C + a_k K`` of the track (cached per coefficients)."""
         key = tuple(float(c) for c in coeffs)
-        if key not in self._cache:
-            # Static solves (a_m = 0) keep the chain ends among the low-rank columns: the start
-            # state's velocity is a difference quotient of two static solves, which magnifies
-            # their rounding, and this keeps it that of the validated start.
-            self._cache[key] = cached_track_operator(self.supports, self.modes, key,
-                                                     self.track_gravity(),
-                                                     fold_chain_ends=key[0] > 0.0)
-        return self._cache[key]
+        # Static solves (a_m = 0) keep the chain ends among the low-rank columns, as the
+        # validated start did (they are refined to rounding anyway, see static_solve).
+        return self._operators.get_or_build(key, lambda: cached_track_operator(
+            self.supports, self.modes, key, self.track_gravity(), fold_chain_ends=key[0] > 0.0))
 
     def shapes(self, x) -> np.ndarray:
         """Mode shapes at positions ``x`` [m], shape (len(x), K)."""
         return self.modes.shapes(x)
 
     def _phi(self) -> np.ndarray:
-        if "phi" not in self._cache:
-            self._cache["phi"] = self.modes.shapes(self.supports.x)
-        return self._cache["phi"]
+        return self._states.get_or_build("phi", lambda: self.modes.shapes(self.supports.x))
 
     def track_gravity(self) -> np.ndarray:
         """Gravity load on the track DOFs [N, modal]."""
@@ -235,6 +272,42 @@ class Problem:
             u[10 * i + 6: 10 * i + 10] = uw
         return u
 
+    def moving_static_state(self, x_wheels, z0_row, z0_ahead, travel: float):
+        """The static state at ``x_wheels`` and what a run at any speed adds to it.
+
+        Parameters
+        ----------
+        x_wheels : ndarray, shape (n_wheels,)
+            Wheel positions [m].
+        z0_row, z0_ahead : ndarray, shape (n_wheels,)
+            Irregularity under the wheels there and ``travel`` further on [m].
+        travel : float
+            Travel of the forward difference [m].
+
+        Returns
+        -------
+        u_static : ndarray
+            :meth:`static_state` at ``x_wheels`` [m, rad].
+        slope : ndarray
+            Its forward difference along the track, ``du/dx`` [-, rad/m]: at speed ``V`` the
+            state moves with velocity ``V du/dx``.
+        balance : ndarray
+            :meth:`damper_balance` of ``du/dx`` [m s, rad s]: the shift per unit speed that lets
+            the springs balance the dampers (linear in the velocity).
+
+        Kept per problem for the next run (thread safe): a change of speed reuses them.
+        """
+        x = np.asarray(x_wheels, dtype=float)
+        z0, ahead = np.asarray(z0_row, dtype=float), np.asarray(z0_ahead, dtype=float)
+        key = ("start", x.tobytes(), z0.tobytes(), ahead.tobytes(), float(travel))
+
+        def build():
+            u = self.static_state(x, z0)
+            slope = (self.static_state(x + travel, ahead) - u) / travel
+            return u, slope, self.damper_balance(x, slope)
+
+        return self._states.get_or_build(key, build)
+
     def damper_balance(self, x_wheels, v0) -> np.ndarray:
         """``du`` with ``K_lin du = -C v0`` (contact springs linearised at the static loads).
 
@@ -287,7 +360,11 @@ class Problem:
 
 def assemble(train: Train, track: Track, n_modes: int | None = None,
              gravity: float = STANDARD_GRAVITY) -> Problem:
-    """Assemble the problem of a train on a track.
+    """Assemble the problem of a train on a track (kept for the next run on the same inputs).
+
+    The :data:`PROBLEM_CACHE_SIZE` most recently assembled problems are kept, keyed on the
+    train, the track, the mode count and gravity (thread safe; :func:`clear_caches` forgets
+    them); a problem is never modified after assembly, so runs share it.
 
     Parameters
     ----------
@@ -302,6 +379,11 @@ def assemble(train: Train, track: Track, n_modes: int | None = None,
     -------
     Problem
     """
+    key = (train, track, None if n_modes is None else int(n_modes), float(gravity))
+    return _PROBLEMS.get_or_build(key, lambda: _assemble(train, track, n_modes, gravity))
+
+
+def _assemble(train: Train, track: Track, n_modes, gravity: float) -> Problem:
     modes = track_rail_modes(track, n_modes)
     vmats = [assembly.vehicle_matrices(v, gravity) for v in train.vehicles]
     hertz = np.concatenate([np.full(4, track.contact_constant(v.wheel_radius))
@@ -337,6 +419,8 @@ def end_distance(track: Track) -> float:
 def track_reference(problem: Problem, position: float, sleeper: int):
     """Self-weight state and pad-force influence line of the track at one observation point.
 
+    Kept per problem for the next run (thread safe).
+
     The structured static solve of :meth:`Problem.operator` replaces a dense factorisation:
     one solve for the self-weight state, one (by Maxwell's reciprocity) for the influence line
     of the sleeper's pad force for any load position.
@@ -345,6 +429,12 @@ def track_reference(problem: Problem, position: float, sleeper: int):
     -------
     railviz.static_states.TrackReference
     """
+    key = ("reference", float(position), int(sleeper))
+    return problem._states.get_or_build(key, lambda: _track_reference(problem, position,
+                                                                       sleeper))
+
+
+def _track_reference(problem: Problem, position: float, sleeper: int):
     sup, nk = problem.supports, problem.modes.n_modes
     xs = sup.x
     u_sw = problem.static_solve(problem.track_gravity())
