@@ -5,9 +5,11 @@ Everything here is numba code working on named tuples of arrays (built in
 second rail model changes what is in a tuple, never the loop's signature. The kernels release
 the interpreter lock (``nogil``) and are cached on disk.
 
-The helpers of the time-step loop are inlined into it (``inline="always"``): a call that takes
-the track operator's tuple of some sixty arrays costs a reference-count update of each, which
-was a quarter of a step. The dense fall-back's helpers stay out of line. Sums may be reordered
+The helpers of the time-step loop are inlined into it (``inline="always"``): calls that take
+the track operator's tuple of some sixty arrays cost reference-count updates and keep the
+compiler from optimising across them; inlining took about a fifth off a step (the price: about
+1.6 times the compile time, once, as the kernels are cached). The dense fall-back's helpers
+stay out of line. Sums may be reordered
 (``fastmath`` reassociation and fused multiply-adds, never the finite-math assumptions the
 divergence check relies on): the start state is exact to rounding, so results move by about
 1e-10 of their size.
