@@ -370,3 +370,49 @@ def test_study_case_observes_its_points(c62a, short_track):
         assert got[key] == pytest.approx(value, rel=1e-12, abs=1e-15)
     with pytest.raises(ValueError, match=r"observe must be positive positions"):
         Case(c62a, short_track, 20.0, observe=[-1.0])
+
+
+def test_static_solve_is_exact_to_rounding(aln688, alcamo):
+    # the structured solve alone leaves ~1e-9; refined, it agrees with a dense LU solve
+    problem = assemble(railviz.Train(vehicles=(aln688,)), alcamo)
+    x0, _, _ = run_layout(problem.train, alcamo, 25.0, 1e-4)
+    f = problem.track_gravity()
+    f[:problem.modes.n_modes] += problem.shapes(x0).T @ problem.loads
+    exact = np.linalg.solve(dense_effective_matrix(problem.supports, problem.modes, STATIC), f)
+    u = problem.static_solve(f)
+    assert np.max(np.abs(u - exact)) <= 1e-13 * np.max(np.abs(exact))
+    assert np.max(np.abs(f - problem.track_forces(u))) <= 1e-13 * np.max(np.abs(f))
+
+
+def test_a_change_of_speed_reuses_the_kept_problem_and_start_without_changing_results(
+        c62a, short_track):
+    irr = railviz.irregularity.RandomProfile("fra6", seed=3)
+    solver.clear_caches()
+    railviz.simulate(c62a, short_track, 20.0, irr)  # keeps the problem and its start state
+    train = railviz.Train(vehicles=(c62a,))
+    kept = assemble(train, short_track)
+    assert assemble(train, short_track) is kept
+    assert assemble(train, short_track.replace(rail_pad_stiffness=2e8)) is not kept
+    states = len(kept._states)
+    reused = railviz.simulate(c62a, short_track, 22.0, irr)
+    assert len(kept._states) == states  # the start state and reference were kept
+    solver.clear_caches()
+    fresh = railviz.simulate(c62a, short_track, 22.0, irr)
+    assert assemble(train, short_track) is not kept
+    for name in ("contact_force", "wheel_acceleration_raw", "rail_acceleration_raw",
+                 "rail_sleeper_force", "rail_sleeper_force_quasi_static"):
+        np.testing.assert_array_equal(getattr(reused, name), getattr(fresh, name))
+
+
+def test_bounded_cache_keeps_the_most_recently_used():
+    cache = solver.BoundedCache(2)
+    built = []
+
+    def build(key):
+        built.append(key)
+        return key * 10
+
+    for key in (1, 2, 1, 3, 1, 2):
+        assert cache.get_or_build(key, lambda k=key: build(k)) == key * 10
+    assert built == [1, 2, 3, 2]  # 2 was dropped when 3 came (1 had been used since)
+    assert len(cache) == 2

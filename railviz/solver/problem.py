@@ -13,6 +13,7 @@ from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.fft as sfft
 
 from railviz import assembly, rail
 from railviz.irregularity.base import sum_of_sines_along
@@ -460,9 +461,21 @@ def _track_reference(problem: Problem, position: float, sleeper: int):
 def _modal_sum_on_grid(modes: RailModes, q: np.ndarray, start: float, spacing: float,
                        count: int) -> np.ndarray:
     """``sum_n q_n Y_n(x)`` at ``x = start + i spacing``, ``i < count``: a sine series in the
-    wavenumber, at equally spaced points, so a chirp-z transform (``O((count + K) log)``)."""
+    wavenumber, at equally spaced points. On a grid ``x = p l / m`` (the sleepers' grid refined)
+    it is a DST-I of length ``m - 1``; elsewhere a chirp-z transform (``O((count + K) log)``)."""
     by_k = np.zeros(int(modes.wavenumber_index.max()) + 1)
     np.add.at(by_k, modes.wavenumber_index, q * modes.shape_amplitude)
+    m = int(round(modes.length / spacing))
+    first = int(round(start / spacing))
+    on_grid = (abs(modes.length / spacing - m) <= 1e-9 * m
+               and abs(start / spacing - first) <= 1e-9 * max(first, 1)
+               and len(by_k) <= m and first + count <= m + 1)
+    if on_grid:
+        coef = np.zeros(m - 1)
+        coef[:len(by_k) - 1] = by_k[1:]
+        full = np.zeros(m + 1)
+        full[1:m] = 0.5 * sfft.dst(coef, type=1)  # sum_k b_k sin(k pi p / m), p = 1..m-1
+        return full[first:first + count]
     step = math.pi / modes.length
     return sum_of_sines_along([start], spacing, count, step, step,
                               by_k[1:].astype(complex))[:, 0]
