@@ -121,20 +121,21 @@ def dashboard_case():
 
     run_at(90.0)
     _, _, same = best_of(lambda: run_at(90.0))
-    changes = []
+    changes, setups = [], []
     for _ in range(3):
         clear_caches()
         run_at(90.0)
-        changes.append([timed(lambda k=k: run_at(k))[2] for k in (95.0, 100.0)])
-    change = min(min(c) for c in changes)
+        for kmh in (95.0, 100.0):
+            res, _, cpu = timed(lambda k=kmh: run_at(k))
+            changes.append(cpu)
+            setups.append(res.report.wall_time - res.report.integration_time)
+    change, setup = min(changes), min(setups)
     _, _, scratch = best_of(lambda: run_at(95.0), runs=3, fresh=True)
-    res = run_at(100.0)
-    setup = res.report.wall_time - res.report.integration_time
     print(f"dashboard default run (ALn 688, alcamo-marsala, FRA 6, {res.report.steps} steps at "
-          f"100 km/h), CPU per run, best of 3-5; {load()}")
+          f"100 km/h), CPU per run, best of 3-6; {load()}")
     print(f"  the same run repeated {same:.3f} s; speed 90 -> 95 -> 100 km/h {change:.3f} s "
           f"per change; from scratch {scratch:.3f} s; set-up and result of a change "
-          f"{setup * 1e3:.1f} ms wall")
+          f"{setup * 1e3:.1f} ms wall (best)")
 
 
 def phases(vehicle, track, irr):

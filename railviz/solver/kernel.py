@@ -106,35 +106,6 @@ def _matvec(a, x, out):
         out[i] = _dot(a, i, x)
 
 
-@numba.njit(inline="always", **_NB)
-def _scatter_runs(op, weight, x, out):
-    """``out[j(n)] += weight[n] x[n]`` over the modes folding onto a DST index ``j > 0``.
-
-    The modes come in runs of consecutive ``n`` whose ``j`` steps by +1 or -1, so each run is
-    a contiguous (vectorised) loop instead of one indexed update per mode."""
-    for r in range(op.run_start.shape[0]):
-        n0, j0, count = op.run_start[r], op.run_j0[r], op.run_length[r]
-        if op.run_step[r] > 0:
-            for i in range(count):
-                out[j0 + i] += weight[n0 + i] * x[n0 + i]
-        else:
-            for i in range(count):
-                out[j0 - i] += weight[n0 + i] * x[n0 + i]
-
-
-@numba.njit(inline="always", **_NB)
-def _gather_runs(op, weight, y, out):
-    """``out[n] -= weight[n] y[j(n)]`` over the runs of :func:`_scatter_runs`."""
-    for r in range(op.run_start.shape[0]):
-        n0, j0, count = op.run_start[r], op.run_j0[r], op.run_length[r]
-        if op.run_step[r] > 0:
-            for i in range(count):
-                out[n0 + i] -= weight[n0 + i] * y[j0 + i]
-        else:
-            for i in range(count):
-                out[n0 + i] -= weight[n0 + i] * y[j0 - i]
-
-
 # ----------------------------------------------------------------------------------------
 # Track solves and forces, on stored (transformed) track vectors
 # ----------------------------------------------------------------------------------------
@@ -150,7 +121,10 @@ def _block_solve(op, rq, rs, rb, aq, a_s, a_b, rho, force):
     mb = op.m_bays
     nk = rq.shape[0]
     rho[:] = 0.0
-    _scatter_runs(op, op.run_weight, rq, rho)
+    for n in range(nk):
+        j = op.group[n]
+        if j > 0:
+            rho[j] += op.run_weight[n] * rq[n]
     for i in (0, mb):
         if op.two_layer:
             a_s[i] = op.end_inv[0] * rs[i]
@@ -193,8 +167,7 @@ def _block_solve(op, rq, rs, rb, aq, a_s, a_b, rho, force):
         a_s[mb] -= op.end_inv[1] * z3
         a_b[mb] -= op.end_inv[2] * z3
     for n in range(nk):
-        aq[n] = op.d[n] * rq[n]
-    _gather_runs(op, op.run_weight, force, aq)
+        aq[n] = op.d[n] * (rq[n] - op.coupling[n] * force[op.group[n]])
 
 
 @numba.njit(inline="always", **_NB)
@@ -348,8 +321,11 @@ def _track_rhs(op, q, vq, s, vs, b, vb, rq, rs, rb, wr, wv, pad, tmp, tmp2):
     mb = op.m_bays
     wr[:] = 0.0
     wv[:] = 0.0
-    _scatter_runs(op, op.coupling, q, wr)
-    _scatter_runs(op, op.coupling, vq, wv)
+    for n in range(nk):
+        j = op.group[n]
+        if j > 0:
+            wr[j] += op.coupling[n] * q[n]
+            wv[j] += op.coupling[n] * vq[n]
     for i in range(ns):
         end = i == 0 or i == mb
         if end:
@@ -368,8 +344,7 @@ def _track_rhs(op, q, vq, s, vs, b, vb, rq, rs, rb, wr, wv, pad, tmp, tmp2):
         rs[i] = grav[nk + i] + pd - bal
     pad[0] = 0.0
     for n in range(nk):
-        rq[n] = grav[n] - op.om2[n] * q[n]
-    _gather_runs(op, op.coupling, pad, rq)
+        rq[n] = grav[n] - op.om2[n] * q[n] - op.coupling[n] * pad[op.group[n]]
     if op.end_e.shape[0] > 0:
         _chain_end_forces(op, b, vb, rb)
     r = op.u_rows.shape[0]

@@ -69,7 +69,7 @@ TrackOperator = namedtuple("TrackOperator", [
     "end_inv",       # (3,) inverse of the 2x2 block of an end sleeper (11, 12, 22)
     "sqrt_tau",      # (M,) sqrt of the rail-to-rail support term per j
     "run_start", "run_length", "run_j0", "run_step", "run_weight",  # modes folding onto j in
-                     # runs of consecutive indices: first mode, count, its j, +-1; (K,) d c
+                     # runs of consecutive indices: first mode, count, first j - 1, +-1; d c
     "om2",           # (K,) modal stiffness omega_n^2
     "kp", "cp", "kb", "cb",      # common pad and ballast stiffness and damping
     "lam_k", "lam_c",            # (M,) ballast chain + subgrade per j (stiffness, damping)
@@ -547,7 +547,7 @@ def _fold_runs(group: np.ndarray, weight: np.ndarray):
             m += 1
         starts.append(n)
         lengths.append(m - n)
-        j0s.append(group[n])
+        j0s.append(group[n] - 1)
         steps.append(step)
         n = m
     as_int = lambda v: np.asarray(v, dtype=np.int64)  # noqa: E731
