@@ -560,24 +560,13 @@ def _track_flexibility(op, rail, xw, sk, flex, work, per_run, pairs):
 
 @numba.njit(inline="always", **_NB)
 def _small_solve(m, x):
-    """Solve ``m y = x`` by Gaussian elimination with partial pivoting, in place: ``x``
-    becomes ``y``, ``m`` is overwritten."""
+    """Solve ``m y = x`` by Gaussian elimination, in place: ``x`` becomes ``y``, ``m`` is
+    overwritten.
+
+    No pivoting: the contact Jacobian ``I + D F`` (``D >= 0`` diagonal, ``F`` the symmetric
+    positive definite flexibility) has the pivots of ``I + D^1/2 F D^1/2``, each at least 1."""
     n = x.shape[0]
     for c in range(n):
-        p = c
-        best = abs(m[c, c])
-        for r in range(c + 1, n):
-            if abs(m[r, c]) > best:
-                best = abs(m[r, c])
-                p = r
-        if p != c:
-            for k in range(n):
-                tmp = m[c, k]
-                m[c, k] = m[p, k]
-                m[p, k] = tmp
-            tmp = x[c]
-            x[c] = x[p]
-            x[p] = tmp
         piv = m[c, c]
         for r in range(c + 1, n):
             f = m[r, c] / piv
