@@ -4,6 +4,15 @@ Everything here is numba code working on named tuples of arrays (built in
 :mod:`railviz.solver.operators` and :mod:`railviz.solver.integrator`), so that a new output or a
 second rail model changes what is in a tuple, never the loop's signature. The kernels release
 the interpreter lock (``nogil``) and are cached on disk.
+
+The helpers of the time-step loop are inlined into it (``inline="always"``): calls that take
+the track operator's tuple of some sixty arrays cost reference-count updates and keep the
+compiler from optimising across them; inlining took about a fifth off a step (the price: about
+1.6 times the compile time, once, as the kernels are cached). The dense fall-back's helpers
+stay out of line. Sums may be reordered
+(``fastmath`` reassociation and fused multiply-adds, never the finite-math assumptions the
+divergence check relies on): the start state is exact to rounding, so results move by about
+1e-10 of their size.
 """
 
 from __future__ import annotations
@@ -38,7 +47,8 @@ State = namedtuple("State", ["uv", "vv", "av", "q", "vq", "aq", "s", "vs", "a_s"
 Records = namedtuple("Records", ["p", "delta", "uv", "av", "rail_d", "rail_a",
                                  "sleeper_d", "sleeper_a", "pad_force"])
 
-_NB = dict(cache=True, nogil=True)
+#: Reassociation and fused multiply-adds only: no "nnan"/"ninf" (the loop checks finiteness).
+_NB = dict(cache=True, nogil=True, fastmath={"reassoc", "contract"})
 
 
 @numba.njit(inline="always", **_NB)
@@ -100,7 +110,7 @@ def _matvec(a, x, out):
 # Track solves and forces, on stored (transformed) track vectors
 # ----------------------------------------------------------------------------------------
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _block_solve(op, rq, rs, rb, aq, a_s, a_b, rho, force):
     """``S1^-1 r``: independent per-j blocks, the end sleepers directly, and the chain ends.
 
@@ -160,7 +170,7 @@ def _block_solve(op, rq, rs, rb, aq, a_s, a_b, rho, force):
         aq[n] = op.d[n] * (rq[n] - op.coupling[n] * force[op.group[n]])
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _low_rank_dot(rows, lo, hi, xq, xs, xb, two_layer, out):
     """``rows x`` for low-rank rows (r, n), nonzero on ``[lo, hi)``, and a split track vector."""
     nk, ns = xq.shape[0], xs.shape[0]
@@ -177,7 +187,7 @@ def _low_rank_dot(rows, lo, hi, xq, xs, xb, two_layer, out):
         out[l] = acc
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _low_rank_sub(rows, lo, hi, z, aq, a_s, a_b, two_layer, full):
     """Subtract ``rows^T z`` (the modal part only unless ``full``)."""
     nk, ns = aq.shape[0], a_s.shape[0]
@@ -196,7 +206,7 @@ def _low_rank_sub(rows, lo, hi, z, aq, a_s, a_b, two_layer, full):
                     a_b[i] -= row[nk + ns + i] * zl
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _woodbury(op, rq, rs, rb, aq, a_s, a_b, full, tmp, z):
     """Apply the low-rank correction ``- W E W^T r`` to ``a = S0^-1 r``."""
     if op.w_rows.shape[0] == 0:
@@ -224,7 +234,7 @@ def _dense_solve(op, rq, rs, rb, aq, a_s, a_b, full):
             a_b[:] = y[nk + ns:]
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _solve(op, rq, rs, rb, aq, a_s, a_b, full, rho, force, tmp, z):
     """``S^-1 r`` on split stored vectors (the modal part only unless ``full``)."""
     if not op.grid:
@@ -255,7 +265,7 @@ def solve_stored(op, x):
     return out
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _chain_end_forces(op, b, vb, rb):
     """Subtract the shear springs to the end ballast masses, ``U_e (K_e U_e^T b + C_e ...)``."""
     mb = op.m_bays
@@ -282,23 +292,31 @@ def _chain_end_forces(op, b, vb, rb):
 
 
 @numba.njit(**_NB)
+def _dense_track_rhs(op, q, vq, s, vs, b, vb, rq, rs, rb):
+    """:func:`_track_rhs` of the dense fall-back (kept out of line: it is not the fast path)."""
+    nk, ns = q.shape[0], s.shape[0]
+    grav = op.gravity_t
+    n = grav.shape[0]
+    u = np.empty(n)
+    v = np.empty(n)
+    u[:nk], v[:nk] = q, vq
+    u[nk:nk + ns], v[nk:nk + ns] = s, vs
+    if not op.two_layer:
+        u[nk + ns:], v[nk + ns:] = b, vb
+    r = grav - np.dot(op.dense_k, u) - np.dot(op.dense_c, v)
+    rq[:] = r[:nk]
+    rs[:] = r[nk:nk + ns]
+    if not op.two_layer:
+        rb[:] = r[nk + ns:]
+
+
+@numba.njit(inline="always", **_NB)
 def _track_rhs(op, q, vq, s, vs, b, vb, rq, rs, rb, wr, wv, pad, tmp, tmp2):
     """``F - C v - K u`` of the track on stored vectors (no contact forces)."""
     nk, ns = q.shape[0], s.shape[0]
     grav = op.gravity_t
     if not op.grid:
-        n = grav.shape[0]
-        u = np.empty(n)
-        v = np.empty(n)
-        u[:nk], v[:nk] = q, vq
-        u[nk:nk + ns], v[nk:nk + ns] = s, vs
-        if not op.two_layer:
-            u[nk + ns:], v[nk + ns:] = b, vb
-        r = grav - np.dot(op.dense_k, u) - np.dot(op.dense_c, v)
-        rq[:] = r[:nk]
-        rs[:] = r[nk:nk + ns]
-        if not op.two_layer:
-            rb[:] = r[nk + ns:]
+        _dense_track_rhs(op, q, vq, s, vs, b, vb, rq, rs, rb)
         return
     mb = op.m_bays
     wr[:] = 0.0
@@ -365,6 +383,18 @@ def _subtract_symmetric(matrix, a, b, value):
 
 
 @numba.njit(inline="always", **_NB)
+def _subtract_gram(matrix, left, right):
+    """Subtract ``left^T right`` (symmetric by construction) from ``matrix``: the lower
+    triangle is summed and mirrored."""
+    for a in range(matrix.shape[0]):
+        for b in range(a + 1):
+            acc = 0.0
+            for l in range(left.shape[0]):
+                acc += left[l, a] * right[l, b]
+            _subtract_symmetric(matrix, a, b, acc)
+
+
+@numba.njit(inline="always", **_NB)
 def _table_row(xi, step, table, out):
     """Cubic Hermite interpolation of every column of ``table`` (values, then slopes) at xi."""
     nc = out.shape[0]
@@ -374,10 +404,11 @@ def _table_row(xi, step, table, out):
                   + h11 * table[m + 1, nc + c])
 
 
-def flexibility_work_size(op, n_wheels: int) -> int:
+@numba.njit(**_NB)
+def flexibility_work_size(op, n_wheels):
     """Length of the scratch array :func:`_track_flexibility` needs."""
     return (2 * n_wheels + 14 + 2 * op.psi_value.shape[0] * n_wheels
-            + 2 * op.extra_tau.shape[0] * n_wheels)
+            + 4 * op.extra_tau.shape[0] * n_wheels)
 
 
 @numba.njit(**_NB)
@@ -401,7 +432,7 @@ def _flex_pairs(op, x0, pairs):
             pairs[2, a, b] = -0.5 * sd * vd[4]
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _flexibility_by_pairs(op, xw, cph, sph, vs, pairs, flex):
     """The tabulated part of :func:`_track_flexibility` with the terms in the wheels'
     distances from :func:`_flex_pairs`."""
@@ -422,6 +453,19 @@ def _flexibility_by_pairs(op, xw, cph, sph, vs, pairs, flex):
 
 
 @numba.njit(**_NB)
+def _dense_flexibility(op, rail, sk, flex):
+    """:func:`_track_flexibility` of the dense fall-back (out of line, not the fast path)."""
+    nk, nw = rail.amp.shape[0], flex.shape[0]
+    ywt = np.empty((nk, nw))
+    for n in range(nk):
+        for w in range(nw):
+            ywt[n, w] = rail.amp[n] * sk[rail.kidx[n], w]
+    full = np.dot(np.ascontiguousarray(ywt.T),
+                  np.dot(np.ascontiguousarray(op.dense_inv[:nk, :nk]), ywt))
+    flex[:, :] = 0.5 * (full + full.T)  # exactly symmetric, as the grid solve's
+
+
+@numba.njit(inline="always", **_NB)
 def _track_flexibility(op, rail, xw, sk, flex, work, per_run, pairs):
     """``Y_w^T S^-1_qq Y_w``: rail displacement at each wheel per unit force at each wheel.
 
@@ -432,14 +476,8 @@ def _track_flexibility(op, rail, xw, sk, flex, work, per_run, pairs):
     ``per_run``: ``pairs`` (else they are evaluated here).
     """
     nw = xw.shape[0]
-    nk = rail.amp.shape[0]
     if not op.grid:
-        ywt = np.empty((nk, nw))
-        for n in range(nk):
-            for w in range(nw):
-                ywt[n, w] = rail.amp[n] * sk[rail.kidx[n], w]
-        full = np.dot(np.ascontiguousarray(ywt.T), np.dot(np.ascontiguousarray(op.dense_inv[:nk, :nk]), ywt))
-        flex[:, :] = 0.5 * (full + full.T)  # exactly symmetric, as the grid solve's
+        _dense_flexibility(op, rail, sk, flex)
         return
     length = op.length
     step = op.table_step
@@ -453,8 +491,11 @@ def _track_flexibility(op, rail, xw, sk, flex, work, per_run, pairs):
     psi = work[at:at + r * nw].reshape((r, nw))
     epsi = work[at + r * nw:at + 2 * r * nw].reshape((r, nw))
     at += 2 * r * nw
-    main = work[at:at + nx * nw].reshape((nx, nw))
-    extra = work[at + nx * nw:at + 2 * nx * nw].reshape((nx, nw))
+    # rows: the extra modes' part of each group, then the main part (the left factors of the
+    # Gram update below); then its right factors
+    left = work[at:at + 2 * nx * nw].reshape((2 * nx, nw))
+    right = work[at + 2 * nx * nw:at + 4 * nx * nw].reshape((2 * nx, nw))
+    extra, main = left[:nx], left[nx:]
     for a in range(nw):
         ph = op.phase_scale * xw[a]
         cph[a] = math.cos(ph)
@@ -491,13 +532,13 @@ def _track_flexibility(op, rail, xw, sk, flex, work, per_run, pairs):
             else:
                 for w in range(nw):
                     main[slot, w] += c * sk[k, w]
-        for a in range(nw):
-            for b in range(a + 1):
-                acc = 0.0
-                for j in range(nx):
-                    acc += op.extra_tau[j] * (extra[j, a] * (main[j, b] + extra[j, b])
-                                              + main[j, a] * extra[j, b])
-                _subtract_symmetric(flex, a, b, acc)
+        # the groups' change: tau_j (V_j(a) V_j(b) - M_j(a) M_j(b)), V_j = M_j + E_j, as
+        # sum_j E_j(a) tau_j V_j(b) + M_j(a) tau_j E_j(b) (no cancellation for small E_j)
+        for j in range(nx):
+            for w in range(nw):
+                right[j, w] = op.extra_tau[j] * (main[j, w] + extra[j, w])
+                right[nx + j, w] = op.extra_tau[j] * extra[j, w]
+        _subtract_gram(flex, left, right)
     if r == 0:
         return
     for l in range(r):
@@ -510,38 +551,22 @@ def _track_flexibility(op, rail, xw, sk, flex, work, per_run, pairs):
             e = op.flex_e[l, m]
             for w in range(nw):
                 epsi[l, w] += e * psi[m, w]
-    for a in range(nw):
-        for b in range(a + 1):
-            acc = 0.0
-            for l in range(r):
-                acc += psi[l, a] * epsi[l, b]
-            _subtract_symmetric(flex, a, b, acc)
+    _subtract_gram(flex, psi, epsi)
 
 
 # ----------------------------------------------------------------------------------------
 # Small dense solve for the contact Newton iteration
 # ----------------------------------------------------------------------------------------
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _small_solve(m, x):
-    """Solve ``m y = x`` by Gaussian elimination with partial pivoting, in place: ``x``
-    becomes ``y``, ``m`` is overwritten."""
+    """Solve ``m y = x`` by Gaussian elimination, in place: ``x`` becomes ``y``, ``m`` is
+    overwritten.
+
+    No pivoting: the contact Jacobian ``I + D F`` (``D >= 0`` diagonal, ``F`` the symmetric
+    positive definite flexibility) has the pivots of ``I + D^1/2 F D^1/2``, each at least 1."""
     n = x.shape[0]
     for c in range(n):
-        p = c
-        best = abs(m[c, c])
-        for r in range(c + 1, n):
-            if abs(m[r, c]) > best:
-                best = abs(m[r, c])
-                p = r
-        if p != c:
-            for k in range(n):
-                tmp = m[c, k]
-                m[c, k] = m[p, k]
-                m[p, k] = tmp
-            tmp = x[c]
-            x[c] = x[p]
-            x[p] = tmp
         piv = m[c, c]
         for r in range(c + 1, n):
             f = m[r, c] / piv
@@ -569,7 +594,7 @@ def _compression(zfree, flex, z0row, p, out):
             out[a] -= flex[b, a] * pb
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _newton_contact(zfree, flex, hertz, z0row, p, tol, max_iter, resid, deriv, jac):
     """Contact forces ``P = C_H max(0, zfree - Z0 - flex P)^(3/2)`` by Newton; iterations."""
     nw = p.shape[0]
@@ -603,21 +628,21 @@ def _newton_contact(zfree, flex, hertz, z0row, p, tol, max_iter, resid, deriv, j
 # The time-step loop
 # ----------------------------------------------------------------------------------------
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _predict(x, v, a, dt, pdt2, pgdt, xt, vt):
     for i in range(x.shape[0]):
         xt[i] = x[i] + dt * v[i] + pdt2 * a[i]
         vt[i] = v[i] + pgdt * a[i]
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _correct(xt, vt, a, bdt2, gdt, x, v):
     for i in range(x.shape[0]):
         x[i] = xt[i] + bdt2 * a[i]
         v[i] = vt[i] + gdt * a[i]
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _wheel_sines(rail, xw, sk, c2):
     """``sk[k, j] = sin(k pi x_j / l)`` under the wheels, by the Chebyshev recurrence.
 
@@ -649,7 +674,7 @@ def _wheel_sines(rail, xw, sk, c2):
             sk[k, j] = c2[j] * sk[k - 1, j] - sk[k - 2, j]
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _rail_at_wheels(rail, uq, sk, by_k, zr):
     """``zr[j] = sum_n Y_n(x_j) uq[n]``, summed per wavenumber: ``O(K + k_max n_w)``."""
     by_k[:] = 0.0
@@ -662,7 +687,7 @@ def _rail_at_wheels(rail, uq, sk, by_k, zr):
             zr[j] += c * sk[k, j]
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _add_wheel_forces(rail, p, sk, by_k, rq):
     """``rq[n] += sum_j Y_n(x_j) p[j]``, summed per wavenumber."""
     for k in range(1, rail.kmax + 1):
@@ -671,7 +696,7 @@ def _add_wheel_forces(rail, p, sk, by_k, rq):
         rq[n] += rail.amp[n] * by_k[rail.kidx[n]]
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _vehicle_free(veh, ut, vt, av0, rv):
     """Vehicle accelerations without contact forces, ``S_v^-1 (F - C v~ - K u~)``; ``rv``
     scratch of 10."""
@@ -688,7 +713,7 @@ def _vehicle_free(veh, ut, vt, av0, rv):
             av0[iv, r] = acc
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _record(row, probes, st, records, flex, zfree, z0row, work):
     """Store the time histories of this step; ``work`` scratch of shape (3, n_points)."""
     nw = st.p.shape[0]
@@ -711,7 +736,7 @@ def _record(row, probes, st, records, flex, zfree, z0row, work):
             probes.cp[o] * (wd[o] - vs[o]))
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _finite_step(st, records, row, p_ref):
     for a in range(st.p.shape[0]):
         if not math.isfinite(st.p[a]) or st.p[a] > 1e3 * p_ref:
@@ -727,7 +752,7 @@ def _finite_step(st, records, row, p_ref):
     return True
 
 
-@numba.njit(**_NB)
+@numba.njit(inline="always", **_NB)
 def _contact_setup(veh, ut_v, bdt2, av0, zr, zfree, flex):
     """Free compression at each contact and the total flexibility (track + wheel) [m/N]."""
     nw = zfree.shape[0]
@@ -771,8 +796,7 @@ def advance(step0, n_steps, scheme, rail, op, veh, contact, probes, st, records,
     resid, deriv, jac = np.empty(nw), np.empty(nw), np.empty((nw, nw))
     rv, c2 = np.empty(10), np.empty(nw)
     rec_work = np.empty((3, probes.kp.shape[0]))
-    flex_work = np.zeros(2 * nw + 14 + 2 * op.psi_value.shape[0] * nw
-                         + 2 * op.extra_tau.shape[0] * nw)
+    flex_work = np.zeros(flexibility_work_size(op, nw))
     # a train: the terms in the wheels' constant distances once per call (one vehicle: as
     # cheap to evaluate each step)
     per_run = contact.pairs.shape[1] == nw
