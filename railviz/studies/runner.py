@@ -743,6 +743,8 @@ def _run_locked(study, folder, store, backend, t0, signals, *, progress, retry_f
     return result
 
 
+# Its keyword options are run_study's, spelled alike on purpose (and so in
+# railviz.sensitivity.simulator, which passes them on): one spelling for each option.
 def run_cases(
     cases: Sequence[Case] | Study,
     *,
