@@ -185,12 +185,15 @@ def train_case():
     section = railviz.fit_track(track, train)
     irr = RandomProfile("fra6", seed=1)
     res, wall, cpu = timed(lambda: railviz.simulate(train, section, 25.0, irr))
+    # a second train in the same process: the first pays one-time costs of the process
+    _, wall_next, cpu_next = timed(lambda: railviz.simulate(train, section, 25.0, RandomProfile("fra6", seed=2)))
     rep = res.report
     print(f"train: 6 x ALn 688, 90 km/h, FRA 6, fitted section {section.length:g} m "
           f"({section.n_sleepers} sleepers, {section.n_modes} modes, {res.n_dof} DOF), "
           f"{rep.steps} steps; {load()}")
     print(f"  whole run, set-up included: wall {wall:.2f} s, CPU {cpu:.2f} s (target <= 5 s); "
           f"loop {rep.time_per_step * 1e6:.1f} us per step wall")
+    print(f"  the next train in the same process (another seed): wall {wall_next:.2f} s, CPU {cpu_next:.2f} s")
 
 
 def baseline(vehicle, track, speed, irr, span, reference, newmark_error):
