@@ -7,7 +7,8 @@ loads the compiled kernels in the workers, is timed separately), then times in t
 - a slider change: one step of the speed slider (keyboard), from the key press until the page
   shows the key numbers of the new speed, the plotted data has changed and the busy indicator
   is off, timed in the page itself (target: 0.5 s on a quiet machine); the part of it that is
-  not the solver's run is printed too;
+  not the solver's run is printed too, and the default case (one vehicle; the rounds alternate
+  one and two) apart from the first change after the page opened;
 - a train change: one step of the "vehicles in the train" slider, 1 -> 2 or 2 -> 1 vehicles,
   until the page shows the new train and is idle (target: 1.5 s);
 - the track receptance tab: from the click on the tab until its figures and resonances show,
@@ -227,6 +228,13 @@ def main(argv=None) -> int:
         print(f"slider change  of which the solver median {statistics.median(solver):.2f} s; everything else "
               f"(browser, server, workers' hand-over) median {statistics.median(rest):.2f} s, "
               f"min {min(rest):.2f} s, max {max(rest):.2f} s")
+    # the rounds alternate the train: even rounds change the speed of the default case (one
+    # vehicle), odd rounds of two vehicles; round 0 is also the first change after the page opened
+    one, two = stats["slider change"][0::2], stats["slider change"][1::2]
+    if len(one) > 1 and two:
+        print(f"slider change  the default case (1 vehicle): median {statistics.median(one[1:]):.2f} s "
+              f"over {len(one) - 1}, the first change after the page opened {one[0]:.2f} s; "
+              f"2 vehicles: median {statistics.median(two):.2f} s over {len(two)}")
     print("server side of the slider changes:", "; ".join(sorted(set(stats["server status"]))[:3]))
     stats["load_average"] = load
     stats["startup_s"] = startup
