@@ -6,6 +6,7 @@ thread), so each change is computed before the next line of the test.
 
 from __future__ import annotations
 
+import asyncio
 import math
 import subprocess
 import sys
@@ -364,7 +365,7 @@ def test_view_runs_pins_and_compares(view):
 def test_the_csv_has_every_step_of_the_run_on_display(view):
     view.request()
     assert view.shown.result is None  # the page holds the compact run, as from a worker
-    csv = view._csv().getvalue()  # noqa: SLF001 - what the download button serves
+    csv = asyncio.run(view._csv()).getvalue()  # noqa: SLF001 - what the download button serves
     full = run_settings(view.controls.settings()).result.to_dataframe()
     lines = csv.splitlines()
     assert len(lines) == len(full) + 1 and lines[0] == ",".join(full.columns)

@@ -9,6 +9,7 @@ result of a superseded request is dropped.
 
 from __future__ import annotations
 
+import asyncio
 import html
 import io
 import logging
@@ -334,22 +335,31 @@ class SimulationView(pn.viewable.Viewer):
             self.pins = [outcome, *self.pins][:MAX_PINS]
 
     # -- downloads -------------------------------------------------------------------------------
-    def _csv(self):
-        """Every step of the run on display: its Result, or the worker's (which kept it)."""
+    async def _csv(self):
+        """Every step of the run on display: its Result, or the worker's (which kept it).
+
+        A coroutine, so that the page's server goes on serving every visitor while a worker
+        writes (or repeats) the run; if it cannot, the status line says so.
+        """
         if self.shown is None:
             return io.StringIO("")
         if self.shown.result is not None:
             return io.StringIO(self.shown.result.to_dataframe().to_csv(index=False))
-        done, box = threading.Event(), {}
+        loop = asyncio.get_running_loop()
+        answer = loop.create_future()
 
-        def got(text):
-            box["text"] = text
-            done.set()
+        def got(text):  # called from a pool thread
+            loop.call_soon_threadsafe(lambda: answer.done() or answer.set_result(text))
 
         self.pool.submit(self.session, "csv", self.shown.settings, got, function=worker.csv_job, cancel_running=False)
-        done.wait(self.pool.budget.max_seconds + 10.0)
-        text = box.get("text")
-        return io.StringIO(text if isinstance(text, str) else "")
+        try:
+            text = await asyncio.wait_for(answer, self.pool.budget.max_seconds + 10.0)
+        except asyncio.TimeoutError:
+            text = None
+        if not isinstance(text, str) or not text:
+            self.status = "The CSV could not be made (the run was cancelled or took too long); try again."
+            return io.StringIO("")
+        return io.StringIO(text)
 
     def caption(self) -> str:
         """The settings of the run on display (and of the pins), for figure captions."""
