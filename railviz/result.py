@@ -189,7 +189,10 @@ class Result:
         Cut-off of the zero-phase low-pass filter applied to the accelerations [Hz].
     report : SolverReport
     description : dict
-        Labels of the vehicle, track and irregularity used.
+        Labels of the vehicle, track and irregularity used; ``"resolution"``: what the run
+        cannot resolve of its irregularity's band, in sentences, and ``"resolution_limits"``:
+        the same as :class:`railviz.irregularity.ResolutionLimit` numbers (both empty when all
+        is resolved).
     points : tuple of PointResponse
         The track's response at each observation point (at least one: mid-track by default).
     window : tuple of int or None

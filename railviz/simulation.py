@@ -43,7 +43,8 @@ from railviz.irregularity import (
     CombinedIrregularity,
     RandomProfile,
     excitation_frequency,
-    resolution_check,
+    limit_in_words,
+    resolution_limits,
 )
 from railviz.parameters import SPEED
 from railviz.result import PointResponse, Result, SolverReport
@@ -949,6 +950,8 @@ def _result(run, points, integrator, rec, options) -> Result:
     )
     irregularity = options["irregularity"]
     describe = getattr(irregularity, "describe", None)
+    limits = resolution_limits(irregularity, run.speed, dt, rail_modes=pr.modes, filter_cutoff=cutoff,
+                               steps_per_period=STEPS_PER_WAVELENGTH)
     return Result(
         time=dt * np.arange(n_out),
         contact_force=rec.contact_force,
@@ -975,10 +978,9 @@ def _result(run, points, integrator, rec, options) -> Result:
             "initial": options["initial"],
             "observe_given": options["observe_given"],
             # What the time step, the modes or the filter cannot follow of the irregularity's
-            # band at this speed, in plain sentences (empty when all is resolved).
-            "resolution": tuple(resolution_check(
-                irregularity, run.speed, dt, rail_modes=pr.modes, filter_cutoff=cutoff,
-                steps_per_period=STEPS_PER_WAVELENGTH)),
+            # band at this speed, in plain sentences and as numbers (empty when all is resolved).
+            "resolution": tuple(limit_in_words(limit) for limit in limits),
+            "resolution_limits": tuple(limits),
         },
         points=pts,
         window=window,

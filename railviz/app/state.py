@@ -39,7 +39,7 @@ from railviz import irregularity as rv_irregularity
 from railviz import presets
 from railviz._validation import MAX_MODES, MAX_VEHICLES
 from railviz.parameters import SPEED
-from railviz.simulation import STEPS_PER_WAVELENGTH, run_layout
+from railviz.simulation import run_layout
 from railviz.units import KMH, KN, KN_S_PER_M, MM, MN_PER_M, US, m_s_to_kmh
 
 __all__ = [
@@ -717,6 +717,7 @@ def run_settings(settings: dict, callback=None, budget: RunBudget | None = None)
         if inputs.track.length != presets.track(settings["track"]).length:
             label += f" (section lengthened to {inputs.track.length:g} m for the train)"
         result = run_inputs(inputs, callback)
+        notes = tuple(resolution_notes(result))
     except RunCancelled:
         raise
     except BudgetExceeded as exc:
@@ -730,27 +731,28 @@ def run_settings(settings: dict, callback=None, budget: RunBudget | None = None)
         error = f"The simulation failed ({type(exc).__name__})."
     else:
         return RunOutcome(settings=dict(settings), result=result, elapsed=time.perf_counter() - start,
-                          label=label, notes=tuple(resolution_notes(inputs, result.filter_cutoff)))
+                          label=label, notes=notes)
     return RunOutcome(settings=dict(settings), error=error, elapsed=time.perf_counter() - start, label=label)
 
 
 # --- what the run cannot resolve ------------------------------------------------------------------
-def resolution_notes(inputs: SimulationInputs, filter_cutoff: float | None) -> list[str]:
+def resolution_notes(result) -> list[str]:
     """What the time step, the rail modes or the filter of a run cannot resolve of its
     irregularity's band, in the controls' units (µs, mm, Hz).
 
-    The limits are railviz's own (:func:`railviz.irregularity.resolution_limits`, the checks
-    behind ``Result.description["resolution"]``, which says the same in SI units); only the
-    words and the units are the dashboard's. ``filter_cutoff`` [Hz] is the run's acceleration
-    filter (None: unfiltered).
+    Parameters
+    ----------
+    result : railviz.Result
+        The run; its own limits (``Result.description["resolution_limits"]``, see
+        :func:`railviz.irregularity.resolution_limits`) are put in words here, so the notes
+        are always those of the run (which may have lengthened its section and added modes).
+
+    Returns
+    -------
+    list of str
+        One sentence per limit (empty: the run resolves its band).
     """
-    if inputs.irregularity is None:
-        return []
-    limits = rv_irregularity.resolution_limits(
-        inputs.irregularity, inputs.speed, float(inputs.options["dt"]),
-        rail_modes=railviz.rail_modes(inputs.track), filter_cutoff=filter_cutoff,
-        steps_per_period=STEPS_PER_WAVELENGTH)
-    return [_resolution_note(limit) for limit in limits]
+    return [_resolution_note(limit) for limit in result.description.get("resolution_limits", ())]
 
 
 def _resolution_note(limit) -> str:

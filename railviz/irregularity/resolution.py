@@ -23,7 +23,7 @@ import numpy as np
 from railviz._validation import check_integer, check_positive
 from railviz.units import m_s_to_kmh
 
-__all__ = ["ResolutionLimit", "excitation_frequency", "resolution_check", "resolution_limits"]
+__all__ = ["ResolutionLimit", "excitation_frequency", "limit_in_words", "resolution_check", "resolution_limits"]
 
 
 def excitation_frequency(irregularity, speed: float) -> float:
@@ -157,10 +157,21 @@ def resolution_check(irregularity, speed: float, dt: float, *,
     limits = resolution_limits(irregularity, speed, dt, highest_mode_frequency=highest_mode_frequency,
                                rail_modes=rail_modes, filter_cutoff=filter_cutoff,
                                steps_per_period=steps_per_period)
-    return [_in_words(limit) for limit in limits]
+    return [limit_in_words(limit) for limit in limits]
 
 
-def _in_words(limit: ResolutionLimit) -> str:
+def limit_in_words(limit: ResolutionLimit) -> str:
+    """One plain sentence (SI units) saying what ``limit`` cannot resolve and the remedy.
+
+    Parameters
+    ----------
+    limit : ResolutionLimit
+        One limit of :func:`resolution_limits`.
+
+    Returns
+    -------
+    str
+    """
     where = (f"the shortest wavelength of the irregularity, {limit.wavelength * 1e3:.3g} mm, excites "
              f"{limit.frequency:.4g} Hz at {m_s_to_kmh(limit.speed):.4g} km/h")
     if limit.kind == "time_step":
