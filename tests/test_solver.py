@@ -404,6 +404,16 @@ def test_a_change_of_speed_reuses_the_kept_problem_and_start_without_changing_re
         np.testing.assert_array_equal(getattr(reused, name), getattr(fresh, name))
 
 
+def test_kept_start_states_cannot_be_changed_by_a_caller(c62a, short_track):
+    problem = assemble(railviz.Train(vehicles=(c62a,)), short_track)
+    x = np.array([10.0, 12.4, 27.6, 30.0])
+    u, slope, balance = problem.moving_static_state(x, np.zeros(4), np.zeros(4), 1e-3)
+    with pytest.raises(ValueError, match="read-only"):
+        u[0] = 1.0  # a later run at another speed would start from it
+    again = problem.moving_static_state(x, np.zeros(4), np.zeros(4), 1e-3)
+    assert again[0] is u and not slope.flags.writeable and not balance.flags.writeable
+
+
 def test_bounded_cache_keeps_the_most_recently_used():
     cache = solver.BoundedCache(2)
     built = []

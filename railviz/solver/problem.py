@@ -296,7 +296,8 @@ class Problem:
             :meth:`damper_balance` of ``du/dx`` [m s, rad s]: the shift per unit speed that lets
             the springs balance the dampers (linear in the velocity).
 
-        Kept per problem for the next run (thread safe): a change of speed reuses them.
+        Kept per problem for the next run (thread safe): a change of speed reuses them, so
+        they are read-only.
         """
         x = np.asarray(x_wheels, dtype=float)
         z0, ahead = np.asarray(z0_row, dtype=float), np.asarray(z0_ahead, dtype=float)
@@ -305,7 +306,7 @@ class Problem:
         def build():
             u = self.static_state(x, z0)
             slope = (self.static_state(x + travel, ahead) - u) / travel
-            return u, slope, self.damper_balance(x, slope)
+            return _read_only(u, slope, self.damper_balance(x, slope))
 
         return self._states.get_or_build(key, build)
 
@@ -420,7 +421,7 @@ def end_distance(track: Track) -> float:
 def track_reference(problem: Problem, position: float, sleeper: int):
     """Self-weight state and pad-force influence line of the track at one observation point.
 
-    Kept per problem for the next run (thread safe).
+    Kept per problem for the next run (thread safe; its arrays are read-only).
 
     The structured static solve of :meth:`Problem.operator` replaces a dense factorisation:
     one solve for the self-weight state, one (by Maxwell's reciprocity) for the influence line
@@ -431,8 +432,20 @@ def track_reference(problem: Problem, position: float, sleeper: int):
     railviz.static_states.TrackReference
     """
     key = ("reference", float(position), int(sleeper))
-    return problem._states.get_or_build(key, lambda: _track_reference(problem, position,
-                                                                       sleeper))
+
+    def build():
+        ref = _track_reference(problem, position, sleeper)
+        _read_only(ref.influence_position, ref.influence_value)  # shared by later runs
+        return ref
+
+    return problem._states.get_or_build(key, build)
+
+
+def _read_only(*arrays: np.ndarray) -> tuple:
+    """``arrays``, made read-only: values kept for later runs must not change under them."""
+    for a in arrays:
+        a.setflags(write=False)
+    return arrays
 
 
 def _track_reference(problem: Problem, position: float, sleeper: int):
