@@ -17,6 +17,7 @@ every step.
 from __future__ import annotations
 
 import io
+import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -397,7 +398,8 @@ class FigureSet:
         self._signatures: dict = {}
         self._figures: dict = {}
         self._keys: dict = {}  # figure -> FigureData.key of the curves on display
-        self._ends: dict = {}  # id(range) -> the ends last set from the data
+        # range -> the ends last set from the data (weak: a rebuilt figure's old ranges go)
+        self._ends = weakref.WeakKeyDictionary()
         self._style = None
         self._shared = None
         self._shared_axis = None
@@ -412,12 +414,12 @@ class FigureSet:
 
     def _set_range(self, rng, ends: tuple[float, float], fresh: bool = False) -> None:
         """Move ``rng`` to ``ends`` unless the visitor zoomed or panned it since it was set."""
-        zoomed = not fresh and (rng.start, rng.end) != self._ends.get(id(rng), (rng.start, rng.end))
+        zoomed = not fresh and (rng.start, rng.end) != self._ends.get(rng, (rng.start, rng.end))
         changes = {"reset_start": ends[0], "reset_end": ends[1]}
         if not zoomed:
             changes.update(start=ends[0], end=ends[1])
         rng.update(**{k: v for k, v in changes.items() if getattr(rng, k) != v})
-        self._ends[id(rng)] = ends
+        self._ends[rng] = ends
 
     def show(self, data: dict[str, FigureData], style: Style) -> bool:
         """Show ``data``; True if it all went in place into the data sources, False if any
