@@ -145,10 +145,11 @@ def _track_number(name: str, label: str, doc: str) -> param.Number:
     return param.Number(default=_DEFAULTS[name], bounds=(low, 1e6 if low else 1e5), softbounds=_SOFT[name],
                         label=label, doc=doc)
 
-# Parameters whose change needs a new simulation.
+
 #: The rail models of :class:`railviz.Track` (``rail_model``), by their name in the sidebar.
 RAIL_MODELS = {"Euler–Bernoulli (the paper's)": "euler", "Timoshenko (shear, rotary inertia)": "timoshenko"}
 
+# Parameters whose change needs a new simulation.
 SIMULATION_PARAMETERS = [
     "vehicle", "n_vehicles", "track", "speed_kmh",
     *TRACK_PARAMETERS, "rail_model",
