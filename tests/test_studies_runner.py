@@ -314,6 +314,16 @@ def test_a_cases_warnings_travel_in_its_record_and_show_once(tmp_path, jobs):
         assert any(w.category is DeprecationWarning for w in shown)
 
 
+def test_each_run_shows_its_warnings_again_under_the_default_filter(tmp_path):
+    with warnings.catch_warnings(record=True) as shown:
+        warnings.simplefilter("default")  # Python's own: once per place, unless the place is new
+        for folder in ("a", "b"):
+            run_study(make_study(2), tmp_path / folder, n_jobs=1, progress=False, evaluate=warning_evaluate)
+    ours = [w for w in shown if issubclass(w.category, RailvizWarning)]
+    assert len(ours) == 2  # once per run
+    assert ours[0].filename == "railviz study"  # no railviz source line to print beside it
+
+
 def test_study_command_prints_a_cases_warning_once_on_one_line(tmp_path):
     # a real simulation in loky workers: a wheel flat whose radius is not the wheel's warns
     toml = tmp_path / "w.toml"

@@ -535,6 +535,7 @@ def _execute(todo, evaluate, backend, on_record, progress):
     """Run ``todo`` on ``backend``; ``on_record`` gets each record. Returns interrupted flag."""
     gen = backend.run(todo, evaluate)
     shown: set[str] = set()
+    registry: dict = {}  # this run's own: a later run shows its warnings again
     try:
         for record in gen:
             on_record(record)
@@ -542,7 +543,9 @@ def _execute(todo, evaluate, backend, on_record, progress):
             for message in record.get("warnings", ()):
                 if message not in shown:  # each distinct warning once per run
                     shown.add(message)
-                    warnings.warn(message, RailvizWarning, stacklevel=2)
+                    # no source file: Python shows one line, not a line of railviz's code
+                    warnings.warn_explicit(message, RailvizWarning, "railviz study", 0,
+                                           module="railviz.studies", registry=registry)
     except KeyboardInterrupt:
         backend.cancel()
         return True
