@@ -144,7 +144,7 @@ def _open_page(browser, url: str):
     return page, time.perf_counter() - start
 
 
-def measure(url: str, rounds: int, chromium: str, screenshot: str | None = None) -> dict:
+def measure(url: str, rounds: int, chromium: str, screenshot: str | None = None, settle: float = 0.3) -> dict:
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
@@ -155,7 +155,8 @@ def measure(url: str, rounds: int, chromium: str, screenshot: str | None = None)
         sliders, trains, status = [], [], []
         speed, cars = 90, 1
         for k in range(rounds):
-            page.wait_for_timeout(300)  # let the page settle, as a user would
+            # let the page settle, as a user would (before the first change: ``settle`` [s])
+            page.wait_for_timeout(1000 * settle if k == 0 else 300)
             speed += 5  # the slider's step
             sliders.append(_step(page, "rv-speed", "ArrowRight", f" at {speed} km/h", True))
             status.append(page.locator(".rv-status-text").first.inner_text())
@@ -205,13 +206,15 @@ def main(argv=None) -> int:
     parser.add_argument("--chromium", default="/usr/bin/chromium")
     parser.add_argument("--json", help="also write the numbers to this file")
     parser.add_argument("--screenshot", help="save a screenshot of the page at the end")
+    parser.add_argument("--settle", type=float, default=0.3,
+                        help="seconds between the pages' opening and the first change")
     args = parser.parse_args(argv)
     startup = None
     if args.url:
-        stats = measure(args.url, args.rounds, args.chromium, args.screenshot)
+        stats = measure(args.url, args.rounds, args.chromium, args.screenshot, args.settle)
     else:
         with serve(free_port()) as (url, startup):
-            stats = measure(url, args.rounds, args.chromium, args.screenshot)
+            stats = measure(url, args.rounds, args.chromium, args.screenshot, args.settle)
     load = os.getloadavg()
     print(f"machine: {os.cpu_count()} cores, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} "
           "(other processes slow everything down)")

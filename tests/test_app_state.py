@@ -7,6 +7,7 @@ thread), so each change is computed before the next line of the test.
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import math
 import subprocess
 import sys
@@ -365,7 +366,10 @@ def test_view_runs_pins_and_compares(view):
 def test_the_csv_has_every_step_of_the_run_on_display(view):
     view.request()
     assert view.shown.result is None  # the page holds the compact run, as from a worker
-    csv = asyncio.run(view._csv()).getvalue()  # noqa: SLF001 - what the download button serves
+    # what the download button serves; a coroutine, run on its own loop (the browser tests
+    # may leave one running in this thread)
+    with concurrent.futures.ThreadPoolExecutor(1) as thread:
+        csv = thread.submit(asyncio.run, view._csv()).result().getvalue()  # noqa: SLF001
     full = run_settings(view.controls.settings()).result.to_dataframe()
     lines = csv.splitlines()
     assert len(lines) == len(full) + 1 and lines[0] == ",".join(full.columns)
