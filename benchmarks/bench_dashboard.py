@@ -22,6 +22,7 @@ Usage::
     python benchmarks/bench_dashboard.py                 # 6 rounds, prints a table
     python benchmarks/bench_dashboard.py --rounds 10 --json bench.json
     python benchmarks/bench_dashboard.py --url http://127.0.0.1:5006/
+    python benchmarks/bench_dashboard.py --settle 5     # wait 5 s before the first change
 
 With ``NUMBA_CACHE_DIR`` set to an empty folder the server start includes compiling the kernels
 (the first page must not wait for that: the server accepts visitors only once its workers are
