@@ -71,8 +71,8 @@ _OPERATORS = BoundedCache(OPERATOR_CACHE_SIZE)
 #: another speed): the most recently used, keyed by train, track, mode count and gravity.
 PROBLEM_CACHE_SIZE = 4
 _PROBLEMS = BoundedCache(PROBLEM_CACHE_SIZE)
-#: Per problem: most operators (one per time-step setting, and the static one) and most start
-#: states and static references kept.
+#: Per problem: most operator digests (one per time-step setting, and the static one; the
+#: operators are in the cache above) and most start states and static references kept.
 _PROBLEM_OPERATORS = 4
 _PROBLEM_STATES = 16
 
@@ -100,6 +100,10 @@ def cached_track_operator(sup: SupportArrays, modes: RailModes, coeffs, gravity_
     """:func:`~railviz.solver.operators.build_track_operator`, kept for the next run on the
     same track (:data:`OPERATOR_CACHE_SIZE` operators; thread safe)."""
     key = _operator_key(sup, modes, coeffs, gravity_load, fold_chain_ends)
+    return _operator_by_key(key, sup, modes, coeffs, gravity_load, fold_chain_ends)
+
+
+def _operator_by_key(key: bytes, sup, modes, coeffs, gravity_load, fold_chain_ends) -> TrackOperator:
     return _OPERATORS.get_or_build(key, lambda: build_track_operator(
         sup, modes, coeffs, gravity_load, fold_chain_ends=fold_chain_ends))
 
@@ -187,11 +191,15 @@ class Problem:
 
     def operator(self, coeffs) -> TrackOperator:
         """The factorised ``a_m M + a_c C + a_k K`` of the track (cached per coefficients)."""
-        key = tuple(float(c) for c in coeffs)
+        coeffs = tuple(float(c) for c in coeffs)
         # Static solves (a_m = 0) keep the chain ends among the low-rank columns, as the
         # validated start did (they are refined to rounding anyway, see static_solve).
-        return self._operators.get_or_build(key, lambda: cached_track_operator(
-            self.supports, self.modes, key, self.track_gravity(), fold_chain_ends=key[0] > 0.0))
+        fold, gravity = coeffs[0] > 0.0, self.track_gravity()
+        # The problem keeps only the digest of each operator (hashing the track's arrays is the
+        # costly part of a lookup); the operators themselves live in the one bounded cache.
+        digest = self._operators.get_or_build(coeffs, lambda: _operator_key(
+            self.supports, self.modes, coeffs, gravity, fold))
+        return _operator_by_key(digest, self.supports, self.modes, coeffs, gravity, fold)
 
     def shapes(self, x) -> np.ndarray:
         """Mode shapes at positions ``x`` [m], shape (len(x), K)."""
