@@ -581,7 +581,10 @@ def _key(settings: dict) -> tuple:
 
 def prepare_figures(outcome: RunOutcome) -> None:
     """Draw ``outcome`` (a successful run) into new figures kept for the next page that
-    opens on its settings (see :meth:`SimulationView.show_cached`)."""
+    opens on its settings (see :meth:`SimulationView.show_cached`); nothing if they are there."""
+    with _SPARE_LOCK:
+        if _key(outcome.settings) in _SPARE:
+            return
     figures = FigureSet(_plot_pane)
     figures.show(figure_data(outcome), Style())
     with _SPARE_LOCK:
