@@ -54,6 +54,12 @@ def test_the_warm_up_computes_and_keeps_the_default_case(pool):
     assert inbox.wait("a", 1)[0] is outcome
 
 
+def test_every_worker_process_runs_the_warm_up(pool):
+    # A worker that missed it makes the first visitor it serves wait for the kernels to load and
+    # the default track to be assembled (seen as a first slider change twice as slow as the next).
+    assert len(pool.warmed_workers) == pool.workers == 2
+
+
 def test_a_light_run_is_answered_while_heavy_ones_hold_the_other_worker(pool):
     inbox = Inbox()
     pool.submit("heavy-1", "run", HEAVY, inbox.callback("h1"))

@@ -66,6 +66,13 @@ class RunPool:
         Largest run a visitor may start.
     cache_size : int
         Finished runs kept for reuse [-].
+
+    Attributes
+    ----------
+    ready : threading.Event
+        Set once every worker has loaded the kernels (see :meth:`start`).
+    warmed_workers : set of int
+        Process ids of the workers that ran the warm-up.
     """
 
     def __init__(self, workers: int = 2, budget: RunBudget = DEFAULT_BUDGET, cache_size: int = 8):
@@ -77,6 +84,8 @@ class RunPool:
         # Workers start from a fork server that imported only railviz (not the web server).
         self._ctx.set_forkserver_preload(["railviz.app.worker"])
         self._cancel = self._ctx.RawArray("b", self.workers)
+        self._warm_up_barrier = self._ctx.Barrier(self.workers)
+        self.warmed_workers: set[int] = set()
         self._free = list(range(self.workers))
         self._lock = threading.RLock()
         self._waiting: dict[tuple, _Job] = {}
@@ -95,24 +104,36 @@ class RunPool:
 
     def _new_executor(self):
         return ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx,
-                                   initializer=worker.init, initargs=(self._cancel,))
+                                   initializer=worker.init, initargs=(self._cancel, self._warm_up_barrier))
 
     def start(self, wait: bool = True, timeout: float = 900.0) -> "RunPool":
         """Start the workers and load the compiled kernels in each (runs the default case).
 
         One worker goes first: on a machine without numba's cache it compiles the kernels and
         writes the cache, which the others then load (a few seconds) instead of compiling the
-        same code at the same time. ``wait``: return when every worker is ready, or after
-        ``timeout`` [s].
+        same code at the same time. Then every worker gets one warm-up at once, held until all
+        have reached it, so that each process runs one (:func:`worker.warm_up_held`); the ids
+        of the processes that did are in :attr:`warmed_workers`.
+
+        Parameters
+        ----------
+        wait : bool
+            Return only when every worker is ready, or after ``timeout``.
+        timeout : float
+            Longest wait for the workers [s].
         """
         with self._lock:
             if self._executor is None:
                 self._executor = self._new_executor()
             executor = self._executor
+            if self._warm_up_barrier.broken:
+                self._warm_up_barrier.reset()
 
         def remember(future) -> None:
             try:
-                outcome = future.result()
+                pid, outcome = future.result()
+                with self._lock:
+                    self.warmed_workers.add(pid)
                 if outcome is not None and outcome.ok:
                     self._remember(outcome)
             except Exception:  # noqa: BLE001 - a failed warm-up only costs time later
@@ -123,8 +144,8 @@ class RunPool:
             if self.workers == 1:
                 self.ready.set()
                 return
-            try:  # all at once, so that the executor starts every other process now
-                rest = [executor.submit(worker.warm_up) for _ in range(self.workers)]
+            try:
+                rest = [executor.submit(worker.warm_up_held, timeout) for _ in range(self.workers)]
             except RuntimeError:  # shut down meanwhile
                 self.ready.set()
                 return
@@ -137,7 +158,7 @@ class RunPool:
             for f in rest:
                 f.add_done_callback(done)
 
-        executor.submit(worker.warm_up).add_done_callback(first_done)
+        executor.submit(worker.warm_up_held, 0.0).add_done_callback(first_done)
         if wait:
             self.ready.wait(timeout)
         return self

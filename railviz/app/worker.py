@@ -8,6 +8,8 @@ superseded or over-long run stops within one chunk.
 from __future__ import annotations
 
 import collections
+import os
+import threading
 import time
 import warnings
 
@@ -24,12 +26,15 @@ from railviz.app.state import (
 )
 
 _CANCEL = None  # multiprocessing.RawArray of int8, one flag per job slot
+_WARM_UP_BARRIER = None  # multiprocessing.Barrier, one party per worker process
+_WARMED = False  # this process has run warm_up
 
 
-def init(cancel_flags) -> None:
-    """Worker initializer: keep the shared cancel flags."""
-    global _CANCEL
+def init(cancel_flags, warm_up_barrier=None) -> None:
+    """Worker initializer: keep the shared cancel flags and the warm-up barrier."""
+    global _CANCEL, _WARM_UP_BARRIER
     _CANCEL = cancel_flags
+    _WARM_UP_BARRIER = warm_up_barrier
     # numba's hints for its developers (shown while it compiles) are no message for the
     # server's console.
     warnings.simplefilter("ignore", NumbaPerformanceWarning)
@@ -108,10 +113,40 @@ def peak_job(slot: int | None, settings: dict, budget: RunBudget = DEFAULT_BUDGE
 def warm_up() -> RunOutcome:
     """Load the compiled kernels (numba's cache) by running the default case, and the
     receptance code by a small receptance; returns the default case's outcome."""
+    global _WARMED
     settings = {name: getattr(SimulationControls(), name) for name in SIMULATION_PARAMETERS}
     outcome = run_job(None, settings)
     receptance_job(None, dict(settings, position="midspan", fmin_Hz=20.0, fmax_Hz=3000.0, points=20))
+    _WARMED = True
     return outcome
+
+
+def warm_up_held(timeout: float) -> tuple[int, RunOutcome | None]:
+    """:func:`warm_up` unless this process ran it already, then wait until every worker has
+    reached this point.
+
+    The pool submits one of these per worker at once: a process waiting here cannot take a
+    second one, so each lands in a process of its own (a process that takes none would leave
+    its first visitor waiting for the kernels to load and the default track to be assembled).
+
+    Parameters
+    ----------
+    timeout : float
+        Longest wait for the other workers [s]; past it (or if the barrier is broken) this
+        process returns anyway. 0: do not wait (the first worker's warm-up, alone).
+
+    Returns
+    -------
+    tuple of (int, RunOutcome or None)
+        This process's id, and the default case's outcome if this call ran :func:`warm_up`.
+    """
+    outcome = None if _WARMED else warm_up()
+    if _WARM_UP_BARRIER is not None and timeout > 0:
+        try:
+            _WARM_UP_BARRIER.wait(timeout)
+        except threading.BrokenBarrierError:
+            pass
+    return os.getpid(), outcome
 
 
 def receptance_job(slot: int | None, settings: dict, budget: RunBudget = DEFAULT_BUDGET):
