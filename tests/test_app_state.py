@@ -376,6 +376,29 @@ def test_the_csv_has_every_step_of_the_run_on_display(view):
     assert lines[-1] == full.tail(1).to_csv(index=False, header=False).strip()
 
 
+def test_once_the_page_has_loaded_a_change_sends_no_style_sheets():
+    # New style sheets for a pane make the browser load them and lay out the whole page again
+    # (a few tenths of a second): that belongs to the page's load, not to a visitor's change.
+    from bokeh.document import Document
+    from bokeh.document.events import ModelChangedEvent
+
+    from railviz.app.server import create_app
+    from railviz.app.view import LocalPool
+
+    template = create_app(pool=LocalPool())
+    view = template.view
+    view.request()  # the first plots, sent with the page (as the server's cached default case)
+    doc = Document()
+    template.server_doc(doc)
+    view.load_pane_styles()  # what the page's load does
+    changed = []
+    doc.on_change(lambda e: changed.append(e.attr) if isinstance(e, ModelChangedEvent) else None)
+    view.controls.speed_kmh += 5
+    assert view.runs == 2 and view.error == ""
+    assert "text" in changed and "stylesheets" not in changed
+    view.close()
+
+
 def test_a_refused_value_changes_nothing_else(view):
     view.request()
     field = view._fields["speed_kmh"]  # noqa: SLF001

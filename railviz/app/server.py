@@ -120,6 +120,7 @@ def create_app(pool: RunPool | None = None, study_root=None):
     if in_session and not shown:
         pn.state.onload(view.request)
     if in_session:
+        pn.state.onload(view.load_pane_styles)
         pn.state.on_session_destroyed(lambda context: (view.close(), sensitivity.close()))
         # A few seconds after this page has loaded: the browser may still be drawing it, and on
         # a machine with few cores the server's work would slow that down.

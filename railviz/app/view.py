@@ -384,6 +384,20 @@ class SimulationView(pn.viewable.Viewer):
         limit = self.controls.max_time_step_us()
         return "" if limit is None else f"Largest time step for this train and track: {limit:.0f} µs."
 
+    def load_pane_styles(self) -> None:
+        """Have the browser take the style sheets that Panel sends with a pane's first update
+        now (call it once the page has loaded), not at the visitor's first change.
+
+        Panel builds a page's panes with a shorter list of design style sheets than it sends
+        with their first update. Receiving the longer list, the browser loads those sheets and
+        lays out the whole page again: some 0.2-0.4 s that made the first change after a page
+        opened twice as slow as the next ones. Updating the panes a change updates, once, at
+        load moves that cost to where nobody waits for an answer.
+        """
+        with pn.io.hold(self._doc):
+            for pane in (self._status, self._summary, self._error, self._notice, self._resolution, self._dt_note):
+                pane.param.trigger("object")
+
     def close(self):
         """Stop this session's jobs (called when the browser session ends)."""
         with self._lock:
