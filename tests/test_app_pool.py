@@ -35,6 +35,11 @@ class Inbox:
         assert self.events[key].wait(timeout), f"{key} never arrived"
         return self.items[key]
 
+    def now(self, key):
+        """What was delivered for ``key`` before the call that caused it returned."""
+        assert key in self.items, f"{key} was not delivered at once"
+        return self.items[key]
+
 
 @pytest.fixture(scope="module")
 def pool():
@@ -51,7 +56,7 @@ def test_the_warm_up_computes_and_keeps_the_default_case(pool):
     assert summarize(outcome)["Degrees of freedom"][0] == 410 and outcome.series.n_wheels == 4
     inbox = Inbox()
     assert pool.submit("s", "run", LIGHT, inbox.callback("a")) == "cached"
-    assert inbox.wait("a", 1)[0] is outcome
+    assert inbox.now("a")[0] is outcome
 
 
 def test_every_worker_process_runs_the_warm_up(pool):
@@ -64,7 +69,6 @@ def test_a_light_run_is_answered_while_heavy_ones_hold_the_other_worker(pool):
     inbox = Inbox()
     pool.submit("heavy-1", "run", HEAVY, inbox.callback("h1"))
     pool.submit("heavy-2", "run", dict(HEAVY, seed=2), inbox.callback("h2"))
-    time.sleep(0.2)
     # one heavy run at a time: the second waits although a worker is free, kept for light runs
     assert pool.busy_workers() == 1 and pool.queue_position("heavy-2") == 0
     pool.submit("light", "run", dict(LIGHT, speed_kmh=95.0), inbox.callback("l"))
@@ -78,10 +82,10 @@ def test_a_light_run_is_answered_while_heavy_ones_hold_the_other_worker(pool):
 def test_a_newer_request_cancels_the_running_one_and_replaces_the_waiting_one(pool):
     inbox = Inbox()
     pool.submit("s", "run", dict(HEAVY, seed=3), inbox.callback("old"))
-    time.sleep(0.5)
+    time.sleep(0.5)  # most likely running by now; cancelled before it starts, it ends the same way
     pool.submit("s", "run", dict(HEAVY, seed=4), inbox.callback("replaced"))
     pool.submit("s", "run", dict(LIGHT, seed=5), inbox.callback("new"))
-    assert inbox.wait("replaced", 5)[0] is None  # superseded before it started
+    assert inbox.now("replaced")[0] is None  # superseded before it started
     assert inbox.wait("old")[0] is None  # stopped at its next progress callback
     new, _ = inbox.wait("new")
     assert new.ok and new.settings["seed"] == 5
@@ -90,7 +94,7 @@ def test_a_newer_request_cancels_the_running_one_and_replaces_the_waiting_one(po
 def test_runs_above_the_budget_are_refused_before_they_use_a_worker(pool):
     inbox = Inbox()
     assert pool.submit("s", "run", dict(LIGHT, n_vehicles=7), inbox.callback("big")) == "refused"
-    outcome, _ = inbox.wait("big", 1)
+    outcome, _ = inbox.now("big")
     assert outcome.error == "Too large for this server: Vehicles in the train: this server runs at most 6 " \
                             "vehicles, got 7"
     assert pool.busy_workers() == 0
@@ -111,6 +115,5 @@ def test_closing_a_session_stops_its_jobs(pool):
     inbox = Inbox()
     pool.submit("gone", "run", dict(HEAVY, seed=7), inbox.callback("run"))
     pool.submit("gone", "sweep", dict(HEAVY, seed=8), inbox.callback("sweep"), cancel_running=False)
-    time.sleep(0.3)
-    pool.cancel("gone")
+    pool.cancel("gone")  # the run dispatched, the sweep waiting (one heavy job at a time)
     assert inbox.wait("run", 60)[0] is None and inbox.wait("sweep", 60)[0] is None
