@@ -120,7 +120,9 @@ def create_app(pool: RunPool | None = None, study_root=None):
     if in_session and not shown:
         pn.state.onload(view.request)
     if in_session:
-        pn.state.onload(view.load_pane_styles)
+        # A second after the page has loaded, when it has been drawn: not to delay its first view.
+        doc = pn.state.curdoc
+        pn.state.onload(lambda: doc.add_timeout_callback(view.load_pane_styles, 1000))
         pn.state.on_session_destroyed(lambda context: (view.close(), sensitivity.close()))
         # A few seconds after this page has loaded: the browser may still be drawing it, and on
         # a machine with few cores the server's work would slow that down.
