@@ -8,6 +8,7 @@ address is given, and stops the workers when the server stops.
 
 from __future__ import annotations
 
+
 import logging
 import signal
 import sys
@@ -120,9 +121,9 @@ def create_app(pool: RunPool | None = None, study_root=None):
     if in_session and not shown:
         pn.state.onload(view.request)
     if in_session:
-        # A second after the page has loaded, when it has been drawn: not to delay its first view.
-        doc = pn.state.curdoc
-        pn.state.onload(lambda: doc.add_timeout_callback(view.load_pane_styles, 1000))
+        # Not later, from a timer: run from one (Bokeh's or Panel's), Panel named its CDN's
+        # style sheets instead of the server's, which an offline browser cannot load.
+        pn.state.onload(view.load_pane_styles)
         pn.state.on_session_destroyed(lambda context: (view.close(), sensitivity.close()))
         # A few seconds after this page has loaded: the browser may still be drawing it, and on
         # a machine with few cores the server's work would slow that down.
