@@ -99,7 +99,23 @@ class FigureData:
 
 
 def decimation_indices(y, max_buckets: int = MAX_BUCKETS) -> np.ndarray:
-    """Indices of the minimum and maximum of each of ``max_buckets`` buckets of ``y`` (sorted)."""
+    """Indices of the minimum and maximum of each of ``max_buckets`` buckets of ``y``.
+
+    Keeping each bucket's extremes keeps the peaks a plot must show; the few samples after
+    the last whole bucket are all kept.
+
+    Parameters
+    ----------
+    y : array_like, shape (n,)
+        Values of a curve, in any unit [-].
+    max_buckets : int, optional
+        Number of buckets [-]; a curve of at most ``2 * max_buckets`` points is kept whole.
+
+    Returns
+    -------
+    numpy.ndarray of int
+        Sorted indices into ``y``, at most ``2 * max_buckets`` plus one bucket's length.
+    """
     y = np.asarray(y)
     n = y.size
     if n <= 2 * max_buckets:
@@ -114,7 +130,22 @@ def decimation_indices(y, max_buckets: int = MAX_BUCKETS) -> np.ndarray:
 
 
 def decimate(x, y, max_buckets: int = MAX_BUCKETS):
-    """Reduce a curve to the minimum and maximum of ``max_buckets`` buckets (order kept)."""
+    """Reduce a curve to the minimum and maximum of ``max_buckets`` buckets (order kept).
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        Abscissae of the curve, in any unit (time [s], position [m]).
+    y : array_like, shape (n,)
+        Values of the curve, in any unit; the buckets' extremes are taken of these.
+    max_buckets : int, optional
+        Number of buckets [-] (:func:`decimation_indices`).
+
+    Returns
+    -------
+    x, y : numpy.ndarray
+        The kept points of the curve, in the units given.
+    """
     idx = decimation_indices(y, max_buckets)
     return np.asarray(x)[idx], np.asarray(y)[idx]
 
@@ -147,7 +178,26 @@ def _key_wheel(settings: dict, n_wheels: int) -> int:
 
 
 def run_series(result, settings: dict) -> RunSeries:
-    """The plot-ready curves of ``result`` (a railviz Result of ``settings``)."""
+    """The plot-ready curves of one run, in display units.
+
+    Parameters
+    ----------
+    result : railviz.Result
+        The run's time histories (SI units).
+    settings : dict
+        The controls the run was made with (display units, as
+        :meth:`~railviz.app.state.SimulationControls.settings`); the defect and the wheel with
+        a flat choose which wheel's irregularity is kept beside the first wheel's.
+
+    Returns
+    -------
+    RunSeries
+        Rail and sleeper accelerations [m/s²], rail–sleeper force [kN] and rail displacement
+        [mm] against time [s] and the first wheel's position [m], each wheel's contact force
+        [kN], the irregularity under the kept wheels [mm], the acceleration spectra
+        [(m/s²)²/Hz] and the distinct static wheel loads [kN], each history decimated
+        (:func:`decimation_indices`).
+    """
     t = np.asarray(result.time)
     front = np.asarray(result.wheel_position)[:, 0]
 
@@ -172,7 +222,24 @@ def run_series(result, settings: dict) -> RunSeries:
 
 
 def acceleration_psd(t, acc, cutoff=None):
-    """Welch PSD of a filtered acceleration, up to twice the filter cut-off (the rest is filter)."""
+    """Welch PSD of a filtered acceleration, up to twice the filter cut-off (the rest is filter).
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Time of each sample [s], evenly spaced.
+    acc : array_like, shape (n,)
+        Acceleration at each sample [m/s²].
+    cutoff : float, optional
+        Cut-off frequency of the acceleration filter [Hz]; None shows the spectrum up to the
+        Nyquist frequency.
+
+    Returns
+    -------
+    frequency, psd : numpy.ndarray
+        Frequencies above 0 [Hz] and the power spectral density at each [(m/s²)²/Hz]; a single
+        placeholder point for a history of fewer than 16 samples.
+    """
     t = np.asarray(t)
     acc = np.asarray(acc, dtype=float)
     if t.size < 16:
@@ -308,6 +375,22 @@ def axis_bounds(values, log: bool = False, pad: float = 0.04) -> tuple[float, fl
     Linear: the values' range widened by ``pad`` of it on each side and rounded outwards to a
     1-2-5 step of about a tenth of the range, so that the next run's axis (and its tick
     labels) usually stays the same. Logarithmic: whole decades around the positive values.
+
+    Parameters
+    ----------
+    values : array_like
+        The values the axis must show, in the axis's unit; NaN and infinite values (and on a
+        logarithmic axis values at or below 0) are left out.
+    log : bool, optional
+        A logarithmic axis.
+    pad : float, optional
+        Margin on each side of a linear axis, as a fraction of the values' range [-].
+
+    Returns
+    -------
+    low, high : float
+        The axis's ends, in the unit of ``values``: (0, 1) on a linear and (1, 10) on a
+        logarithmic axis when there is no value to show.
     """
     v = np.asarray(values, dtype=float)
     v = v[np.isfinite(v) & (v > 0)] if log else v[np.isfinite(v)]

@@ -287,7 +287,27 @@ class RunOutcome:
         return (self.result is not None or self.series is not None) and self.error is None
 
     def compact(self, series) -> "RunOutcome":
-        """This successful run with its key numbers and ``series`` in place of the Result."""
+        """This successful run with its key numbers and ``series`` in place of the Result.
+
+        The compact form is what a worker process hands to the server: a few hundred kB
+        instead of the Result's megabytes.
+
+        Parameters
+        ----------
+        series : railviz.app.plots.RunSeries
+            The run's plot-ready curves (:func:`railviz.app.plots.run_series` of the Result).
+
+        Returns
+        -------
+        RunOutcome
+            A copy with ``result`` None, ``summary`` set (:func:`summarize`, display units)
+            and ``series`` set; settings, label, notes and elapsed time unchanged.
+
+        Raises
+        ------
+        AttributeError
+            If this outcome has neither a Result nor a summary (a failed run).
+        """
         return dataclasses.replace(self, result=None, summary=summarize(self), series=series)
 
 

@@ -580,8 +580,18 @@ def _key(settings: dict) -> tuple:
 
 
 def prepare_figures(outcome: RunOutcome) -> None:
-    """Draw ``outcome`` (a successful run) into new figures kept for the next page that
-    opens on its settings (see :meth:`SimulationView.show_cached`); nothing if they are there."""
+    """Draw a run into new figures kept for the next page that opens on its settings.
+
+    Building the figures is a good part of what a new page costs the server; done ahead, off
+    the page's path, the page only takes them (see :meth:`SimulationView.show_cached`). One
+    set is kept: figures for other settings are dropped. Nothing is drawn if figures for
+    these settings are already waiting.
+
+    Parameters
+    ----------
+    outcome : RunOutcome
+        A successful run (full or compact), drawn in the default style with no pinned runs.
+    """
     with _SPARE_LOCK:
         if _key(outcome.settings) in _SPARE:
             return

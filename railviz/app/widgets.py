@@ -28,8 +28,28 @@ def button(text: str, primary: bool = False, **kw) -> pn.widgets.Button:
 
 
 def param_row(parameterized: param.Parameterized, widths: dict[str, int]) -> pn.Row:
-    """A row of plain input widgets, one per parameter of ``parameterized`` named in ``widths``
-    (its width [px]): a menu for a choice, a number box for a number."""
+    """A row of plain input widgets, one per parameter named in ``widths``.
+
+    A choice becomes a menu, a whole number an integer box, any other number a number box;
+    each widget is linked to its parameter both ways.
+
+    Parameters
+    ----------
+    parameterized : param.Parameterized
+        The object whose parameters the widgets show and set.
+    widths : dict of str to int
+        Parameter name -> width of its widget [px], in the order of the row.
+
+    Returns
+    -------
+    panel.Row
+        The widgets, left to right.
+
+    Raises
+    ------
+    KeyError
+        If a name in ``widths`` is not a parameter of ``parameterized``.
+    """
     widgets = []
     for name, width in widths.items():
         p = parameterized.param[name]
@@ -50,7 +70,21 @@ SLIDER_CLASS = "rv-slider-"
 
 
 def slider_parameter(css_classes) -> str | None:
-    """The parameter whose slider carries ``css_classes`` (a Bokeh model's), or None."""
+    """The parameter whose slider carries ``css_classes``, or None.
+
+    A :class:`Field`'s slider carries the class :data:`SLIDER_CLASS` followed by its
+    parameter's name, so that a Bokeh model found in a document can be traced to its control.
+
+    Parameters
+    ----------
+    css_classes : iterable of str or None
+        The CSS classes of a Bokeh model (``model.css_classes``).
+
+    Returns
+    -------
+    str or None
+        The parameter's name, or None if no class marks a field's slider.
+    """
     return next((c[len(SLIDER_CLASS):] for c in css_classes or () if c.startswith(SLIDER_CLASS)), None)
 
 

@@ -68,8 +68,28 @@ def run_job(slot: int | None, settings: dict, budget: RunBudget = DEFAULT_BUDGET
 
 
 def csv_job(slot: int | None, settings: dict, budget: RunBudget = DEFAULT_BUDGET) -> str:
-    """Every step of the run of ``settings`` as CSV text (``Result.to_dataframe``): the Result
-    this process kept, else the run again (same settings, same seed, same numbers)."""
+    """Every time step of the run of ``settings`` as CSV text.
+
+    The text is that of :meth:`railviz.Result.to_dataframe` (SI units, one row per step), from
+    the Result this process kept of its last runs, else from the run made again (same
+    settings, same seed: the same numbers).
+
+    Parameters
+    ----------
+    slot : int or None
+        This job's cancel flag in the shared array (None: the run cannot be cancelled).
+    settings : dict
+        The controls of the run, in display units
+        (:meth:`~railviz.app.state.SimulationControls.settings`).
+    budget : RunBudget, optional
+        The server's limits on a run made again (its wall time [s] above all).
+
+    Returns
+    -------
+    str
+        The CSV text, with a header row; empty if a run made again was cancelled, timed out
+        or failed.
+    """
     result = _FULL.get(_key(settings))
     if result is None:
         outcome = _run(slot, settings, budget)

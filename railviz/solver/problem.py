@@ -33,6 +33,11 @@ class BoundedCache:
 
     A value is built outside the lock (two threads asking for the same missing key may both
     build it; the values are equal, the last one is kept).
+
+    Parameters
+    ----------
+    size : int
+        Most entries kept [-]; the least recently used goes first.
     """
 
     def __init__(self, size: int):
@@ -41,7 +46,26 @@ class BoundedCache:
         self._lock = threading.Lock()
 
     def get_or_build(self, key, build):
-        """The value kept for ``key``, or ``build()`` (then kept)."""
+        """The value kept for ``key``, or a new one from ``build`` (then kept).
+
+        Parameters
+        ----------
+        key : hashable
+            What the value is kept under; a hit makes it the most recently used.
+        build : callable
+            Called without arguments, outside the lock, when ``key`` is missing; its value is
+            kept, and the least recently used entries beyond :attr:`size` are dropped.
+
+        Returns
+        -------
+        object
+            The kept or newly built value.
+
+        Raises
+        ------
+        Exception
+            Whatever ``build`` raises; nothing is kept then.
+        """
         with self._lock:
             if key in self._items:
                 self._items.move_to_end(key)
@@ -78,8 +102,11 @@ _PROBLEM_STATES = 16
 
 
 def clear_caches() -> None:
-    """Forget every kept problem, operator, start state and static reference (for timing a
-    run from scratch; results do not depend on the caches)."""
+    """Forget every kept problem, operator, start state and static reference.
+
+    For timing a run from scratch: results do not depend on the caches. A problem still held
+    by a caller keeps its own start states and static references.
+    """
     _OPERATORS.clear()
     _PROBLEMS.clear()
 
@@ -97,8 +124,29 @@ def _operator_key(sup: SupportArrays, modes: RailModes, coeffs, gravity_load, fo
 
 def cached_track_operator(sup: SupportArrays, modes: RailModes, coeffs, gravity_load,
                           fold_chain_ends: bool = True) -> TrackOperator:
-    """:func:`~railviz.solver.operators.build_track_operator`, kept for the next run on the
-    same track (:data:`OPERATOR_CACHE_SIZE` operators; thread safe)."""
+    """The factorised track operator, kept for the next run on the same track.
+
+    :func:`~railviz.solver.operators.build_track_operator`, looked up by a digest of all it is
+    built from (:data:`OPERATOR_CACHE_SIZE` operators kept; thread safe).
+
+    Parameters
+    ----------
+    sup : SupportArrays
+        Per-sleeper supports [SI].
+    modes : RailModes
+        The rail's modes.
+    coeffs : tuple of float
+        ``(a_m, a_c, a_k)`` of ``a_m M + a_c C + a_k K`` [-, s, s^2].
+    gravity_load : numpy.ndarray
+        Gravity load on the track DOFs (physical order) [N].
+    fold_chain_ends : bool, optional
+        Solve the shear springs to the end ballast masses inside the block solve.
+
+    Returns
+    -------
+    TrackOperator
+        Shared with later runs: not to be changed.
+    """
     key = _operator_key(sup, modes, coeffs, gravity_load, fold_chain_ends)
     return _operator_by_key(key, sup, modes, coeffs, gravity_load, fold_chain_ends)
 
@@ -109,7 +157,20 @@ def _operator_by_key(key: bytes, sup, modes, coeffs, gravity_load, fold_chain_en
 
 
 def track_rail_modes(track: Track, n_modes: int | None = None) -> RailModes:
-    """The rail modes the track asks for (``rail.rail_modes`` where available, else Euler)."""
+    """The rail modes the track asks for (``rail.rail_modes`` where available, else Euler).
+
+    Parameters
+    ----------
+    track : Track
+        The track; its rail model and rail fields give the modes.
+    n_modes : int, optional
+        Number of modes ``K`` [-]; default (None or 0) ``track.n_modes``.
+
+    Returns
+    -------
+    RailModes
+        ``K`` mass-normalised modes of the pinned-pinned rail.
+    """
     k = n_modes or track.n_modes
     chooser = getattr(rail, "rail_modes", None)
     if chooser is not None:
@@ -118,7 +179,21 @@ def track_rail_modes(track: Track, n_modes: int | None = None) -> RailModes:
 
 
 def support_arrays(track: Track, gravity: float = STANDARD_GRAVITY) -> SupportArrays:
-    """Per-sleeper support arrays of a track (SI units)."""
+    """Per-sleeper support arrays of a track (SI units).
+
+    Parameters
+    ----------
+    track : Track
+        The track.
+    gravity : float, optional
+        Gravitational acceleration ``g`` [m/s^2].
+
+    Returns
+    -------
+    SupportArrays
+        Sleeper positions [m]; pad, ballast, subgrade and shear stiffnesses [N/m] and dampings
+        [N s/m]; sleeper and ballast masses [kg]; whether the track has two layers.
+    """
     p = assembly.track_properties(track, 1, gravity)
     return SupportArrays(p.sleeper_positions, p.pad_stiffness, p.pad_damping, p.sleeper_mass,
                          p.ballast_stiffness, p.ballast_damping, p.ballast_mass,
@@ -244,12 +319,24 @@ class Problem:
         return out
 
     def static_solve(self, f: np.ndarray) -> np.ndarray:
-        """``K_t^-1 f``: track displacements under track loads ``f`` [N, modal], to rounding.
+        """``K_t^-1 f``: track displacements under track loads ``f``, to rounding.
 
         The structured solve alone leaves a relative residual of about 1e-9 (its low-rank
         corrections); one step of iterative refinement on the exact ``K_t`` takes it to
         rounding. The start state's accelerations are the residual's, so this keeps the start
         free of a spurious transient in the high rail modes.
+
+        Parameters
+        ----------
+        f : numpy.ndarray, shape (n_track_dofs,)
+            Loads on the track DOFs in their order: modal forces on the rail modes
+            [sqrt(kg) m/s^2], then forces on the sleepers and the ballast masses [N].
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_track_dofs,)
+            Displacements in the same order: modal coordinates [sqrt(kg) m], then sleeper and
+            ballast displacements [m] (down positive).
         """
         op = self.operator((0.0, 0.0, 1.0))
         u = solve(op, f)
@@ -409,6 +496,17 @@ def characteristic_length(track: Track) -> float:
     ``k`` is the support stiffness per metre of rail: pad, ballast and (three-layer track)
     subgrade in series, per sleeper spacing. A static point load's deflection line decays as
     ``exp(-x / L)``.
+
+    Parameters
+    ----------
+    track : Track
+        The track: rail bending stiffness ``EI`` [N m^2], pad, ballast and subgrade stiffnesses
+        [N/m] and sleeper spacing [m].
+
+    Returns
+    -------
+    float
+        ``L`` [m].
     """
     springs = [track.rail_pad_stiffness, track.ballast_stiffness]
     if not track.two_layer:
@@ -422,6 +520,16 @@ def end_distance(track: Track) -> float:
 
     ``2 pi L`` (``L``: :func:`characteristic_length`): a static deflection line has decayed to
     ``exp(-2 pi)``, 0.2 %, there, so the pinned ends do not show in the maxima.
+
+    Parameters
+    ----------
+    track : Track
+        The track.
+
+    Returns
+    -------
+    float
+        ``2 pi L`` [m].
     """
     return 2.0 * math.pi * characteristic_length(track)
 
@@ -435,9 +543,19 @@ def track_reference(problem: Problem, position: float, sleeper: int):
     one solve for the self-weight state, one (by Maxwell's reciprocity) for the influence line
     of the sleeper's pad force for any load position.
 
+    Parameters
+    ----------
+    problem : Problem
+        The assembled train and track.
+    position : float
+        Observation point along the rail [m], from the track section's start.
+    sleeper : int
+        Index of the observed sleeper [-] (0-based), whose pad force the influence line gives.
+
     Returns
     -------
     railviz.static_states.TrackReference
+        Shared with later runs: its arrays are read-only.
     """
     key = ("reference", float(position), int(sleeper))
 

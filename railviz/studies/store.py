@@ -63,7 +63,23 @@ _KEY = re.compile(r"[0-9a-f]{12}")
 
 
 def check_key(key) -> str:
-    """Return ``key`` after checking it is a case id, safe to use as a file name."""
+    """Return ``key`` after checking it is a case id, safe to use as a file name.
+
+    Parameters
+    ----------
+    key : str
+        A record key: a case id of 12 lower-case hex digits.
+
+    Returns
+    -------
+    str
+        ``key`` itself.
+
+    Raises
+    ------
+    ValueError
+        If ``key`` is not a string of 12 lower-case hex digits.
+    """
     if not isinstance(key, str) or not _KEY.fullmatch(key):
         raise ValueError(f"record key must be a case id of 12 hex digits, got {key!r:.40}")
     return key
@@ -107,14 +123,47 @@ def _record_problem(rec, key: str) -> str:
 
 
 def missing_outputs(rec: dict) -> tuple[str, ...]:
-    """The table's outputs a sound ``ok`` record lacks: it was written before they existed."""
+    """The table's outputs a sound ``ok`` record lacks: it was written before they existed.
+
+    Parameters
+    ----------
+    rec : dict
+        A record read from ``cases/KEY.json`` that passed the store's checks.
+
+    Returns
+    -------
+    tuple of str
+        Names of the output columns the record has no value for, in the table's order;
+        empty for a complete or a ``failed`` record.
+
+    Raises
+    ------
+    KeyError
+        If an ``ok`` record has no ``outputs`` (one the store's checks would refuse).
+    """
     if rec.get("status") != "ok":
         return ()
     return tuple(name for name in OUTPUT_COLUMNS if name not in rec["outputs"])
 
 
 def outdated_text(outdated: dict[str, tuple[str, ...]]) -> str:
-    """One line on the records of an older railviz (:attr:`CaseStore.outdated`)."""
+    """One line on the records of an older railviz (:attr:`CaseStore.outdated`).
+
+    Parameters
+    ----------
+    outdated : dict of str to tuple of str
+        Record key -> the outputs it lacks (:func:`missing_outputs`); not empty.
+
+    Returns
+    -------
+    str
+        E.g. ``"2 records in cases/ written by an older railviz lack the output x"``.
+
+    Raises
+    ------
+    ValueError
+        If an output name is not one of the table's output columns.
+    """
     missing = sorted({name for names in outdated.values() for name in names},
                      key=OUTPUT_COLUMNS.index)
     n = len(outdated)
