@@ -13,6 +13,7 @@ import subprocess
 import sys
 
 import numpy as np
+import param
 import pytest
 
 import railviz
@@ -69,6 +70,30 @@ def test_every_control_has_a_plain_tooltip_and_units_in_its_label():
         if isinstance(p, type(SimulationControls.param.speed_kmh)) and not isinstance(
                 p, type(SimulationControls.param.seed)):
             assert state.unit_of(p), name  # every real-valued control states its unit
+
+
+def test_a_controls_unit_is_declared_once_and_shown_in_its_label():
+    from railviz.app.receptance import ReceptanceView
+
+    quantities = 0
+    for cls in (SimulationControls, ReceptanceView):
+        for name, p in cls.param.objects("existing").items():
+            unit = state.unit_of(p)
+            if unit:
+                quantities += 1
+                assert p.label == f"{state.title_of(p)} [{unit}]", name
+                assert "[" not in state.title_of(p), name
+            else:  # a label states no unit that its declaration lacks
+                assert "[" not in (p.label or ""), name
+    assert quantities >= 16
+    assert state.unit_of(SimulationControls.param.corrugation_depth_um) == "µm"
+    assert state.title_of(SimulationControls.param.corrugation_depth_um) == "Corrugation depth"
+    # a plain parameter (no declared unit) has none, whatever its label says
+    assert state.unit_of(param.Number(1.0, label="Odd [kg]")) == ""
+
+
+def test_the_train_slider_spans_the_budgets_vehicles():
+    assert SimulationControls.param.n_vehicles.softbounds == (1, state.RunBudget().max_vehicles)
 
 
 def test_a_typed_value_out_of_range_is_refused_in_the_controls_units():

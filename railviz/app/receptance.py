@@ -16,7 +16,7 @@ import panel as pn
 import param
 
 from railviz.app import worker
-from railviz.app.state import TRACK_PARAMETERS
+from railviz.app.state import TRACK_PARAMETERS, Quantity
 from railviz.app.widgets import button
 
 __all__ = ["ReceptanceView", "TRACK_CONTROLS"]
@@ -33,8 +33,8 @@ class ReceptanceView(pn.viewable.Viewer):
     position = param.Selector(default="midspan", objects={"mid-span (between sleepers)": "midspan",
                                                           "over a sleeper": "sleeper"},
                               label="Force and response at", doc="Where the harmonic force acts on the rail.")
-    fmin_Hz = param.Number(default=20.0, bounds=(1.0, 1000.0), label="From [Hz]", doc="Lowest frequency.")
-    fmax_Hz = param.Number(default=3000.0, bounds=(100.0, 10_000.0), label="To [Hz]", doc="Highest frequency.")
+    fmin_Hz = Quantity(default=20.0, bounds=(1.0, 1000.0), label="From", unit="Hz", doc="Lowest frequency.")
+    fmax_Hz = Quantity(default=3000.0, bounds=(100.0, 10_000.0), label="To", unit="Hz", doc="Highest frequency.")
     points = param.Integer(default=200, bounds=(20, 1000), label="Frequencies",
                            doc="How many frequencies, log-spaced.")
     active = param.Boolean(default=False, doc="True while the tab is on display.")

@@ -26,13 +26,13 @@ import contextlib
 import dataclasses
 import logging
 import math
-import re
 import time
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import param
+from param.parameterized import Undefined
 
 import railviz
 from railviz import irregularity as rv_irregularity
@@ -46,7 +46,7 @@ __all__ = [
     "SimulationControls", "SimulationInputs", "RunOutcome", "RunCancelled", "RunBudget",
     "BudgetExceeded", "SIMULATION_PARAMETERS", "TRACK_PARAMETERS", "build_inputs", "run_inputs",
     "run_settings", "unused_parameters", "summarize", "spectrum_families", "describe_settings",
-    "DEFAULT_BUDGET", "resolution_notes",
+    "DEFAULT_BUDGET", "resolution_notes", "Quantity", "unit_of", "title_of",
 ]
 
 log = logging.getLogger("railviz.app")
@@ -139,11 +139,41 @@ _DEFAULTS = _preset_display_values(DEFAULT_TRACK)
 _SOFT = {name: _nice_range(attr, scale) for name, (attr, scale) in TRACK_PARAMETERS.items()}
 
 
-def _track_number(name: str, label: str, doc: str) -> param.Number:
+class Quantity(param.Number):
+    """A number control in a unit: its declaration is the one place that unit is stated.
+
+    The label shown is ``"<label> [<unit>]"``; :func:`unit_of` and :func:`title_of` give the
+    two parts back (messages, sweep axes, the one-line description of a run), so a unit is
+    never read back out of a label.
+
+    Parameters
+    ----------
+    default : float, optional
+        The value at start, in ``unit``.
+    unit : str, optional
+        The display unit of the value, e.g. ``"km/h"`` ('' for a pure number).
+    label : str, optional
+        The control's name for people, without the unit, e.g. ``"Speed"``.
+    **params
+        Any other argument of :class:`param.Number` (``bounds``, ``softbounds``, ``step``,
+        ``doc``), in ``unit``.
+    """
+
+    __slots__ = ["unit"]
+    _slot_defaults = dict(param.Number._slot_defaults, unit="")
+
+    def __init__(self, default=Undefined, *, unit=Undefined, label=Undefined, **params):
+        self.unit = unit
+        if unit not in (Undefined, "") and label is not Undefined:
+            label = f"{label} [{unit}]"
+        super().__init__(default=default, label=label, **params)
+
+
+def _track_number(name: str, label: str, unit: str, doc: str) -> Quantity:
     """A fastener or ground control: the default track's value, a slider over every preset's."""
     low = 0.0 if "damping" in name else 1e-3  # a stiffness must stay positive, a damping may be 0
-    return param.Number(default=_DEFAULTS[name], bounds=(low, 1e6 if low else 1e5), softbounds=_SOFT[name],
-                        label=label, doc=doc)
+    return Quantity(default=_DEFAULTS[name], bounds=(low, 1e6 if low else 1e5), softbounds=_SOFT[name],
+                    label=label, unit=unit, doc=doc)
 
 
 #: The rail models of :class:`railviz.Track` (``rail_model``), by their name in the sidebar.
@@ -322,9 +352,36 @@ def _bounds_text(p: param.Parameter, unit: str) -> str:
 
 
 def unit_of(p: param.Parameter) -> str:
-    """The unit in a control's label, ``'km/h'`` for ``'Speed [km/h]'`` ('' if none)."""
-    match = re.search(r"\[([^\]]+)\]\s*$", p.label or "")
-    return match.group(1) if match else ""
+    """The display unit of a control, as its declaration states it.
+
+    Parameters
+    ----------
+    p : param.Parameter
+        A control, e.g. ``SimulationControls.param.speed_kmh``.
+
+    Returns
+    -------
+    str
+        ``"km/h"`` for the speed; '' for a control without a unit (a choice, a count, a seed).
+    """
+    return getattr(p, "unit", "") or ""
+
+
+def title_of(p: param.Parameter) -> str:
+    """A control's label without its unit: ``"Speed"`` for ``"Speed [km/h]"``.
+
+    Parameters
+    ----------
+    p : param.Parameter
+        A control.
+
+    Returns
+    -------
+    str
+        The label as declared (:class:`Quantity`), or the parameter's name if it has none.
+    """
+    label, unit = p.label or p.name or "", unit_of(p)
+    return label.removesuffix(f" [{unit}]") if unit else label
 
 
 class SimulationControls(param.Parameterized):
@@ -341,29 +398,31 @@ class SimulationControls(param.Parameterized):
         doc="The railcar: ALn688 (Italian diesel railcar, 46 t), C62A (freight wagon) or ETR500 "
             "(high-speed power car).")
     n_vehicles = param.Integer(
-        default=1, bounds=(1, MAX_VEHICLES), softbounds=(1, 6), label="Vehicles in the train",
+        # the slider spans what a server with the default budget runs; more can be typed
+        default=1, bounds=(1, MAX_VEHICLES), softbounds=(1, RunBudget.max_vehicles), label="Vehicles in the train",
         doc="How many identical vehicles are coupled; typical 1 (a railcar) to 6 (a short train).")
     # track
     track = param.Selector(
         default=DEFAULT_TRACK, objects=presets.track_names(), label="Track",
         doc="The track build-up: the paper's Alcamo–Marsala line or a UIC60 track with rigid or "
             "elastic fasteners on sand or clay. Choosing one fills the fastener and ground values.")
-    speed_kmh = param.Number(
-        default=90.0, bounds=(1.0, m_s_to_kmh(SPEED.high)), softbounds=(10.0, 400.0), step=5.0, label="Speed [km/h]",
+    speed_kmh = Quantity(
+        default=90.0, bounds=(1.0, m_s_to_kmh(SPEED.high)), softbounds=(10.0, 400.0), step=5.0,
+        label="Speed", unit="km/h",
         doc="Running speed; typical 60–160 km/h on a regional line, up to 300 km/h high speed.")
     rail_pad_stiffness_MN_m = _track_number(
-        "rail_pad_stiffness_MN_m", "Fastener stiffness [MN/m]",
+        "rail_pad_stiffness_MN_m", "Fastener stiffness", "MN/m",
         "How stiff the rail pad under each rail seat is; typical 100 MN/m (elastic pad) to 1000 MN/m "
         "(rigid fastening).")
     rail_pad_damping_kNs_m = _track_number(
-        "rail_pad_damping_kNs_m", "Fastener damping [kN·s/m]",
+        "rail_pad_damping_kNs_m", "Fastener damping", "kN·s/m",
         "How much the rail pad dissipates; typical 20–80 kN·s/m.")
     subgrade_stiffness_MN_m = _track_number(
-        "subgrade_stiffness_MN_m", "Ground stiffness [MN/m]",
+        "subgrade_stiffness_MN_m", "Ground stiffness", "MN/m",
         "Stiffness of the ground under one sleeper; typical 50–100 MN/m for clay, 200–300 MN/m for a "
         "stiff sand.")
     subgrade_damping_kNs_m = _track_number(
-        "subgrade_damping_kNs_m", "Ground damping [kN·s/m]",
+        "subgrade_damping_kNs_m", "Ground damping", "kN·s/m",
         "How much the ground under one sleeper dissipates; typical 30–90 kN·s/m.")
     # irregularity
     spectrum = param.Selector(
@@ -390,15 +449,15 @@ class SimulationControls(param.Parameterized):
             "track (a smooth, well-ground rail). It makes the rail ring at hundreds of hertz.")
     # The number controls below look alike on purpose: each declaration is the one place that
     # holds its control's range, slider span, step, unit and help text.
-    roughness_level_dB = param.Number(
+    roughness_level_dB = Quantity(
         default=0.0, bounds=(-40.0, 40.0), softbounds=(-20.0, 30.0), step=1.0,
-        label="Roughness above the limit [dB]",
+        label="Roughness above the limit", unit="dB",
         doc="Raises every band of the roughness spectrum (levels in dB re 1 µm) by this much; 0 is the "
             "limit itself, about 0.9 µm RMS in the 6.3 cm band. A freshly ground rail is 5–10 dB below "
             "it, a rough rail 10–20 dB above; +6 dB doubles the roughness.")
-    roughness_shortest_mm = param.Number(
+    roughness_shortest_mm = Quantity(
         default=10.0, bounds=(3.0, 400.0), softbounds=(3.0, 100.0), step=1.0,
-        label="Shortest roughness wavelength [mm]",
+        label="Shortest roughness wavelength", unit="mm",
         doc="Bands of shorter wavelength are left out. The contact patch of a real wheel, about "
             "10–15 mm long, smooths out the shorter ones; the spectrum runs from 3 mm to 400 mm.")
     corrugation = param.Selector(
@@ -406,59 +465,59 @@ class SimulationControls(param.Parameterized):
         doc="A regular wave worn into the rail head: off, along the whole track (periodic), or over a "
             "stretch of it (isolated).")
     # (alike on purpose, as the roughness controls above: one declaration per control)
-    corrugation_wavelength_mm = param.Number(
+    corrugation_wavelength_mm = Quantity(
         default=50.0, bounds=(5.0, 2000.0), softbounds=(10.0, 300.0), step=1.0,
-        label="Corrugation wavelength [mm]",
+        label="Corrugation wavelength", unit="mm",
         doc="Distance from one crest to the next; typical 30–80 mm (short pitch, on straight fast lines) "
             "to 150–300 mm (long pitch, on curves). The train hears it at speed ÷ wavelength.")
-    corrugation_depth_um = param.Number(
+    corrugation_depth_um = Quantity(
         default=20.0, bounds=(0.1, 5000.0), softbounds=(1.0, 200.0), step=1.0,
-        label="Corrugation depth [µm]",
+        label="Corrugation depth", unit="µm",
         doc="Depth from crest to trough; typical 10–100 µm (0.01–0.1 mm). Deeper than about 50 µm it "
             "is heard as a roar and usually ground away.")
-    corrugation_length_m = param.Number(
+    corrugation_length_m = Quantity(
         default=5.0, bounds=(0.01, 10_000.0), softbounds=(0.5, 30.0), step=0.5,
-        label="Corrugated stretch [m]",
+        label="Corrugated stretch", unit="m",
         doc="Length of an isolated corrugated stretch, rounded to whole waves; typical a few metres.")
-    corrugation_position_m = param.Number(
+    corrugation_position_m = Quantity(
         default=_DEFAULTS["corrugation_position_m"], bounds=(0.0, 10_000.0), softbounds=(0.0, 200.0),
-        step=0.5, label="Corrugated stretch centre [m]",
+        step=0.5, label="Corrugated stretch centre", unit="m",
         doc="Where the middle of an isolated corrugated stretch is, from the start of the track section.")
     defect = param.Selector(default="none", objects=DEFECTS, label="Discrete defect",
                             doc="A dipped rail joint or a flat spot on one wheel, added to the random "
                                 "profile.")
-    joint_depth_mm = param.Number(default=2.0, bounds=(0.01, 50.0), softbounds=(0.1, 10.0), step=0.1,
-                                  label="Joint dip depth [mm]",
-                                  doc="How deep the rail dips at the joint; typical 1–5 mm.")
-    joint_length_m = param.Number(default=0.6, bounds=(0.01, 20.0), softbounds=(0.1, 3.0), step=0.05,
-                                  label="Joint dip length [m]",
-                                  doc="Length of the dip along the rail; typical 0.5–1 m.")
-    joint_position_m = param.Number(default=_DEFAULTS["joint_position_m"], bounds=(0.0, 10_000.0),
-                                    softbounds=(0.0, 200.0), step=0.5, label="Joint position [m]",
-                                    doc="Where the middle of the dip is, measured from the start of "
-                                        "the track section.")
-    flat_depth_mm = param.Number(default=0.5, bounds=(0.01, 20.0), softbounds=(0.1, 3.0), step=0.1,
-                                 label="Wheel flat depth [mm]",
-                                 doc="How deep the flat spot is; typical 0.3–1 mm. At most length² / "
-                                     "(16 × wheel radius).")
-    flat_length_mm = param.Number(default=80.0, bounds=(1.0, 1000.0), softbounds=(20.0, 300.0), step=5.0,
-                                  label="Wheel flat length [mm]",
-                                  doc="Length of the flat spot along the wheel; typical 40–100 mm.")
+    joint_depth_mm = Quantity(default=2.0, bounds=(0.01, 50.0), softbounds=(0.1, 10.0), step=0.1,
+                              label="Joint dip depth", unit="mm",
+                              doc="How deep the rail dips at the joint; typical 1–5 mm.")
+    joint_length_m = Quantity(default=0.6, bounds=(0.01, 20.0), softbounds=(0.1, 3.0), step=0.05,
+                              label="Joint dip length", unit="m",
+                              doc="Length of the dip along the rail; typical 0.5–1 m.")
+    joint_position_m = Quantity(default=_DEFAULTS["joint_position_m"], bounds=(0.0, 10_000.0),
+                                softbounds=(0.0, 200.0), step=0.5, label="Joint position", unit="m",
+                                doc="Where the middle of the dip is, measured from the start of "
+                                    "the track section.")
+    flat_depth_mm = Quantity(default=0.5, bounds=(0.01, 20.0), softbounds=(0.1, 3.0), step=0.1,
+                             label="Wheel flat depth", unit="mm",
+                             doc="How deep the flat spot is; typical 0.3–1 mm. At most length² / "
+                                 "(16 × wheel radius).")
+    flat_length_mm = Quantity(default=80.0, bounds=(1.0, 1000.0), softbounds=(20.0, 300.0), step=5.0,
+                              label="Wheel flat length", unit="mm",
+                              doc="Length of the flat spot along the wheel; typical 40–100 mm.")
     flat_wheel = param.Integer(default=1, bounds=(1, 80), softbounds=(1, 8), label="Wheel with the flat",
                                doc="Which wheel has the flat, counted from the front of the train "
                                    "(1 = first wheel).")
     # advanced
-    dt_us = param.Number(default=100.0, bounds=(0.1, 100_000.0), softbounds=(10.0, 1000.0), step=10.0,
-                         label="Time step [µs]",
-                         doc="Time between two computed instants; 100 µs resolves the track up to about "
-                             "1.5 kHz. Smaller is more accurate and slower.")
+    dt_us = Quantity(default=100.0, bounds=(0.1, 100_000.0), softbounds=(10.0, 1000.0), step=10.0,
+                     label="Time step", unit="µs",
+                     doc="Time between two computed instants; 100 µs resolves the track up to about "
+                         "1.5 kHz. Smaller is more accurate and slower.")
     n_modes = param.Integer(default=_DEFAULTS["n_modes"], bounds=(1, MAX_MODES), softbounds=(10, 600), step=10,
                             label="Rail modes",
                             doc="How many bending shapes describe the rail; the track preset gives "
                                 "two per sleeper bay. More is more accurate and slower.")
-    filter_Hz = param.Number(
+    filter_Hz = Quantity(
         default=500.0, bounds=(1.0, 100_000.0), softbounds=(100.0, 5000.0), step=50.0,
-        label="Acceleration filter [Hz]",
+        label="Acceleration filter", unit="Hz",
         doc="The rail, sleeper and wheel accelerations are low-pass filtered at this frequency, as a "
             "measuring chain is; typical 500 Hz for track dynamics, 2000–5000 Hz to see the pinned–pinned "
             "resonance near 1 kHz. It must stay below half the sampling rate (5000 Hz at 100 µs).")
@@ -487,8 +546,7 @@ class SimulationControls(param.Parameterized):
         unit, e.g. ``"Speed: -5 km/h refused; allowed from 1 to 720 km/h."``.
         """
         p = self.param[name]
-        unit = unit_of(p)
-        label = re.sub(r"\s*\[[^\]]*\]\s*$", "", p.label or name)
+        unit, label = unit_of(p), title_of(p)
         if isinstance(p, param.Number):
             try:
                 number = float(value)
@@ -595,7 +653,7 @@ def describe_settings(settings: dict) -> str:
     changed = [k for k, v in _preset_display_values(settings["track"]).items()
                if k in TRACK_PARAMETERS and not math.isclose(settings[k], v)]
     for k in changed:
-        text += f", {SimulationControls.param[k].label.split(' [')[0].lower()} {settings[k]:g}"
+        text += f", {title_of(SimulationControls.param[k]).lower()} {settings[k]:g}"
     return text
 
 

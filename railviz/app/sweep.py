@@ -16,7 +16,7 @@ import panel as pn
 import param
 
 from railviz.app import worker
-from railviz.app.state import PEAKS, SimulationControls, unit_of
+from railviz.app.state import PEAKS, SimulationControls, title_of, unit_of
 from railviz.app.widgets import button, param_row
 
 __all__ = ["SweepView", "SWEEP_VARIABLES"]
@@ -159,11 +159,11 @@ class SweepView(pn.viewable.Viewer):
         xs, ys = data
         p = self.controls.param[self.variable]
         label, unit, _ = PEAKS[self.peak]
-        xdim = hv.Dimension("x", label=p.label.split(" [")[0], unit=unit_of(p) or None)
+        xdim = hv.Dimension("x", label=title_of(p), unit=unit_of(p) or None)
         ydim = hv.Dimension("y", label=label, unit=None if unit == "-" else unit)
         curve = hv.Curve((xs, ys), kdims=[xdim], vdims=[ydim])
         return (curve * hv.Scatter((xs, ys), kdims=[xdim], vdims=[ydim]).opts(size=7, tools=["hover"])).opts(
-            hv.opts.Overlay(title=f"{label} against {p.label.split(' [')[0].lower()}", responsive=True,
+            hv.opts.Overlay(title=f"{label} against {title_of(p).lower()}", responsive=True,
                             height=320, show_grid=True, framewise=True, fontscale=1.1))
 
     def __panel__(self):
