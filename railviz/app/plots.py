@@ -9,9 +9,9 @@ keeps its figures and receives only new data; a change of the series (another tr
 pinned run, the x-axis) or of the style (presentation mode, legends) builds new figures and
 replaces the panes' objects. (HoloViews streams, a ``DynamicMap`` with a ``Pipe`` per figure,
 do the same but cost the server about 0.3 s of CPU per run for the seven figures, against 2 ms
-here: see docs/dashboard.md.) Long histories are reduced to at most ``2 * MAX_BUCKETS`` points by
-keeping each bucket's minimum and maximum, so peaks survive the reduction; the CSV download has
-every step.
+here: see docs/dashboard.md.) Long histories are reduced to about ``2 * MAX_BUCKETS`` points at
+most by keeping each bucket's minimum and maximum, so peaks survive the reduction; the CSV
+download has every step.
 """
 
 from __future__ import annotations

@@ -387,8 +387,8 @@ def title_of(p: param.Parameter) -> str:
 class SimulationControls(param.Parameterized):
     """Controls of one dashboard session, in engineering units.
 
-    A change of ``track`` fills the fastener, ground, mode-count and joint-position controls
-    from that preset and says in :attr:`notice` which edited values it replaced; :meth:`reset`
+    A change of ``track`` fills the fastener, ground, mode-count, joint-position and
+    corrugated-stretch-centre controls from that preset and says in :attr:`notice` which edited values it replaced; :meth:`reset`
     restores them. A change of spectrum family keeps the class chosen before in that family.
     """
 
@@ -587,7 +587,7 @@ class SimulationControls(param.Parameterized):
         self.param.flat_wheel.softbounds = (1, max(2, 4 * self.n_vehicles))
 
     def reset(self):
-        """Restore the fastener, ground, mode-count and joint-position values of the track preset."""
+        """Restore the fastener, ground, mode-count, joint and corrugation positions of the track preset."""
         self._fill_from_track(report=True)
 
     def preset_values(self) -> dict[str, float]:
