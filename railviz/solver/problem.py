@@ -265,7 +265,18 @@ class Problem:
         return self.n_vehicle_dofs + self.n_track_dofs
 
     def operator(self, coeffs) -> TrackOperator:
-        """The factorised ``a_m M + a_c C + a_k K`` of the track (cached per coefficients)."""
+        """The factorised ``a_m M + a_c C + a_k K`` of the track (cached per coefficients).
+
+        Parameters
+        ----------
+        coeffs : tuple of float
+            ``(a_m, a_c, a_k)`` [-, s, s^2]; ``(0, 0, 1)`` is the static stiffness.
+
+        Returns
+        -------
+        TrackOperator
+            Shared with later runs: not to be changed.
+        """
         coeffs = tuple(float(c) for c in coeffs)
         # Static solves (a_m = 0) keep the chain ends among the low-rank columns, as the
         # validated start did (they are refined to rounding anyway, see static_solve).
@@ -277,7 +288,18 @@ class Problem:
         return _operator_by_key(digest, self.supports, self.modes, coeffs, gravity, fold)
 
     def shapes(self, x) -> np.ndarray:
-        """Mode shapes at positions ``x`` [m], shape (len(x), K)."""
+        """Mode shapes at positions ``x`` [m], shape (len(x), K).
+
+        Parameters
+        ----------
+        x : array_like, shape (n,)
+            Positions along the rail [m].
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, K)
+            ``Y_k(x)`` of each mode [1/sqrt(kg)].
+        """
         return self.modes.shapes(x)
 
     def _phi(self) -> np.ndarray:
@@ -296,7 +318,21 @@ class Problem:
         return np.concatenate(parts)
 
     def track_forces(self, u: np.ndarray, stiffness: bool = True) -> np.ndarray:
-        """``K u`` (or ``C u`` with ``stiffness=False``) of the track's internal forces."""
+        """``K u`` (or ``C u`` with ``stiffness=False``) of the track's internal forces.
+
+        Parameters
+        ----------
+        u : numpy.ndarray, shape (n_track_dofs,)
+            Track displacements (or velocities) in DOF order: modal coordinates
+            [sqrt(kg) m], then sleepers and ballast masses [m] (per second for velocities).
+        stiffness : bool, optional
+            ``K u``; False gives the damping forces ``C u``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_track_dofs,)
+            Modal forces [sqrt(kg) m/s^2], then forces on the sleepers and ballast masses [N].
+        """
         sup = self.supports
         nk, ns = self.modes.n_modes, len(sup.x)
         q, s = u[:nk], u[nk:nk + ns]
@@ -343,7 +379,20 @@ class Problem:
         return u + solve(op, f - self.track_forces(u))
 
     def static_track(self, x_wheels, loads) -> np.ndarray:
-        """Track displacements under gravity and static wheel loads at ``x_wheels`` [m]."""
+        """Track displacements under gravity and static wheel loads at ``x_wheels`` [m].
+
+        Parameters
+        ----------
+        x_wheels : array_like, shape (n_wheels,)
+            Wheel positions [m].
+        loads : array_like, shape (n_wheels,)
+            Wheel loads [N], down positive.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_track_dofs,)
+            Modal coordinates [sqrt(kg) m], then sleeper and ballast displacements [m].
+        """
         f = self.track_gravity()
         nk = self.modes.n_modes
         if len(x_wheels):
@@ -351,7 +400,21 @@ class Problem:
         return self.static_solve(f)
 
     def static_state(self, x_wheels, z0_row) -> np.ndarray:
-        """Static equilibrium with the wheels at ``x_wheels``: displacements of all DOFs."""
+        """Static equilibrium with the wheels at ``x_wheels``: displacements of all DOFs.
+
+        Parameters
+        ----------
+        x_wheels : array_like, shape (n_wheels,)
+            Wheel positions [m].
+        z0_row : array_like, shape (n_wheels,)
+            Irregularity under each wheel [m], down positive.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_dof,)
+            Displacements of the vehicles' DOFs [m, rad], then of the track's (modal
+            coordinates [sqrt(kg) m], sleepers and ballast masses [m]).
+        """
         nv = self.n_vehicle_dofs
         ut = self.static_track(x_wheels, self.loads)
         zr = self.shapes(x_wheels) @ ut[:self.modes.n_modes]
@@ -410,6 +473,19 @@ class Problem:
 
         The vehicles are eliminated first; the wheels then add a rank-``n_wheels`` term to the
         track's stiffness, handled by the Woodbury identity on the structured static solve.
+
+        Parameters
+        ----------
+        x_wheels : array_like, shape (n_wheels,)
+            Wheel positions [m].
+        v0 : numpy.ndarray, shape (n_dof,)
+            Velocities of all DOFs [m/s, rad/s; modal], or any vector in their place (the
+            result is linear in it).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_dof,)
+            ``du`` [m, rad; modal] for velocities ``v0`` in [m/s, rad/s].
         """
         nv, nk = self.n_vehicle_dofs, self.modes.n_modes
         kh = 1.5 * self.hertz ** (2.0 / 3.0) * self.loads ** (1.0 / 3.0)
@@ -440,7 +516,22 @@ class Problem:
         return np.concatenate([du_v, du_t])
 
     def accelerations(self, u, v, p, x_wheels) -> np.ndarray:
-        """Accelerations of all DOFs from the equations of motion with contact forces ``p``."""
+        """Accelerations of all DOFs from the equations of motion with contact forces ``p``.
+
+        Parameters
+        ----------
+        u, v : numpy.ndarray, shape (n_dof,)
+            Displacements [m, rad; modal] and velocities [m/s, rad/s; modal] of all DOFs.
+        p : numpy.ndarray, shape (n_wheels,)
+            Contact forces [N], compression positive.
+        x_wheels : array_like, shape (n_wheels,)
+            Wheel positions [m].
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_dof,)
+            Accelerations [m/s^2, rad/s^2; modal].
+        """
         nv, nk = self.n_vehicle_dofs, self.modes.n_modes
         a = np.zeros(self.n_dof)
         for i, vm in enumerate(self.vehicles):

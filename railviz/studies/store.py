@@ -180,6 +180,11 @@ class CaseStore:
     written by an older railviz, before some of today's outputs existed, is treated as absent
     too and listed in :attr:`outdated` (``{key: (missing outputs)}``): the table never mixes
     outputs of two versions in one row, nor leaves a new column empty.
+
+    Parameters
+    ----------
+    folder : path
+        The study folder; the records live in its ``cases/``.
     """
 
     def __init__(self, folder: str | os.PathLike):
@@ -192,11 +197,39 @@ class CaseStore:
         self.cases.mkdir(parents=True, exist_ok=True)
 
     def path(self, key: str) -> Path:
-        """File of a record; the key is checked first (it must be a case id)."""
+        """File of a record; the key is checked first (it must be a case id).
+
+        Parameters
+        ----------
+        key : str
+            The record key (a case id, 12 hex digits).
+
+        Returns
+        -------
+        pathlib.Path
+            ``cases/KEY.json`` in the study folder.
+
+        Raises
+        ------
+        ValueError
+            If ``key`` is not a case id (:func:`check_key`).
+        """
         return self.cases / f"{check_key(key)}.json"
 
     def write(self, record: dict) -> None:
-        """Write one record atomically (``record["key"]`` names the file)."""
+        """Write one record atomically (``record["key"]`` names the file).
+
+        Parameters
+        ----------
+        record : dict
+            The record: ``key``, ``status`` and the outputs or the error; the schema version
+            and the time it finished are added if missing.
+
+        Raises
+        ------
+        ValueError
+            If its key is not a case id.
+        """
         record = dict(record)
         record.setdefault("schema", RECORD_SCHEMA)
         record.setdefault("finished", _now())
@@ -206,7 +239,24 @@ class CaseStore:
         self.outdated.pop(record["key"], None)
 
     def read(self, key: str) -> dict | None:
-        """The record for ``key``; ``None`` when missing or unusable (see :attr:`problems`)."""
+        """The record for ``key``; ``None`` when missing or unusable (see :attr:`problems`).
+
+        Parameters
+        ----------
+        key : str
+            The record key (a case id).
+
+        Returns
+        -------
+        dict or None
+            The record; None if there is none, if it is unusable (:attr:`problems`) or written
+            by an older railviz (:attr:`outdated`).
+
+        Raises
+        ------
+        ValueError
+            If ``key`` is not a case id.
+        """
         path = self.path(key)
         try:
             with open(path, encoding="utf-8") as fh:
@@ -285,6 +335,20 @@ def build_table(rows: list[dict], records: dict[str, dict]) -> pd.DataFrame:
     ``rows`` carry identity, factors, inputs and settings of each (case, sample) and the record
     ``key``; tasks without a record are left out (they are "left", not failed). Rows keep the
     study's order (case by case, samples in order), whatever order the tasks finished in.
+
+    Parameters
+    ----------
+    rows : list of dict
+        One per task: identity, factors, inputs and settings (SI units), and the record ``key``.
+    records : dict of str to dict
+        Record key -> the record read from ``cases/`` (:class:`CaseStore`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The tidy table, one row per finished task: the columns of
+        :func:`~railviz.studies.schema.table_columns` (units in their names), ``status`` and
+        ``error``; an output a record lacks is NaN.
     """
     known = set(table_columns()) | {"key"}
     out = []
@@ -321,12 +385,31 @@ def _fix_dtypes(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def write_table(df: pd.DataFrame, path: str | os.PathLike) -> None:
-    """Write a table as CSV atomically (floats with 17 significant digits: exact round trip)."""
+    """Write a table as CSV atomically (floats with 17 significant digits: exact round trip).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The table.
+    path : path
+        The CSV file; replaced whole or not at all.
+    """
     atomic_write_text(path, df.to_csv(index=False, float_format="%.17g", lineterminator="\n"))
 
 
 def read_table(path: str | os.PathLike) -> pd.DataFrame:
-    """Read a table written by :func:`write_table` with the study table's dtypes."""
+    """Read a table written by :func:`write_table` with the study table's dtypes.
+
+    Parameters
+    ----------
+    path : path
+        The CSV file.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Integer, text and float columns as the study table has them.
+    """
     df = pd.read_csv(path, dtype={name: str for name in TEXT_COLUMNS})
     return _fix_dtypes(df)
 
@@ -358,6 +441,20 @@ def summarize(table: pd.DataFrame, percentiles=(5.0, 50.0, 95.0), outputs=OUTPUT
     error of the mean, ``std / sqrt(n)``), ``min``, ``max`` and ``p<q>`` for each percentile
     ``q`` (linear interpolation). Values carry the output's unit (see the ``output`` name).
     Failed samples are left out.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The tidy table (:func:`build_table`).
+    percentiles : sequence of float, optional
+        The percentiles to give [%], 0 to 100.
+    outputs : sequence of str, optional
+        The output columns to summarise.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per case and output, the columns above.
     """
     keys = [c for c in _CASE_KEYS if c in table]
     pct = [float(q) for q in percentiles]
@@ -383,6 +480,19 @@ def convergence(table: pd.DataFrame, outputs=OUTPUT_COLUMNS) -> pd.DataFrame:
     ``mean`` of the first ``N`` maxima, its standard error ``sem = std_N / sqrt(N)``, and
     ``relative_sem = sem / |mean|`` (the half-width of a ~68 % confidence interval relative to
     the estimate). Read it to choose ``N``: e.g. ``relative_sem < 0.01`` for 1 % precision.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The tidy table (:func:`build_table`); failed samples are left out.
+    outputs : sequence of str, optional
+        The output columns to follow.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns: the case identity and factors, ``output``, ``n_samples``, ``mean`` and
+        ``sem`` (in the output's unit) and ``relative_sem`` [-].
     """
     keys = [c for c in _CASE_KEYS if c in table]
     parts = []
