@@ -19,7 +19,13 @@ def _cmd_app(args) -> int:
 
 
 def register(sub) -> None:
-    """Add the ``app`` subcommand to the ``railviz`` parser's subparsers ``sub``."""
+    """Add the ``app`` subcommand to the ``railviz`` parser.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subparsers of the ``railviz`` parser (``parser.add_subparsers()``).
+    """
     app = sub.add_parser("app", help="serve the dashboard in the browser (this machine only by default)")
     app.add_argument("--port", type=integer(1, 65535), default=5006, help="TCP port (default: 5006)")
     app.add_argument("--address", default="127.0.0.1",

@@ -20,7 +20,25 @@ __all__ = ["case_of", "study_toml", "python_script", "file_stem"]
 
 
 def case_of(settings: dict) -> studies.Case:
-    """The :class:`railviz.studies.Case` of dashboard settings (display units)."""
+    """The :class:`railviz.studies.Case` of dashboard settings.
+
+    Parameters
+    ----------
+    settings : dict
+        The dashboard's controls in display units (km/h, mm, MN/m, µs, ...), as
+        :meth:`~railviz.app.state.SimulationControls.settings` gives them.
+
+    Returns
+    -------
+    railviz.studies.Case
+        The case in SI units: the (possibly lengthened) track, the irregularity, time step,
+        start and filter the run used, labelled with the settings in one line.
+
+    Raises
+    ------
+    ValueError
+        For settings the dashboard would refuse (:func:`~railviz.app.state.build_inputs`).
+    """
     inputs = build_inputs(settings)
     return studies.Case.from_kmh(settings["vehicle"], inputs.track, float(settings["speed_kmh"]),
                                  inputs.irregularity, n_vehicles=int(settings["n_vehicles"]),
@@ -30,7 +48,25 @@ def case_of(settings: dict) -> studies.Case:
 
 
 def study_toml(settings: dict) -> str:
-    """The case as a one-case study (``railviz study run FILE.toml --out DIR``)."""
+    """The case as a one-case study (``railviz study run FILE.toml --out DIR``).
+
+    Parameters
+    ----------
+    settings : dict
+        The dashboard's controls in display units (km/h, mm, MN/m, µs, ...), as
+        :meth:`~railviz.app.state.SimulationControls.settings` gives them.
+
+    Returns
+    -------
+    str
+        The study's TOML text, headed by comments: the settings in one line, the command that
+        runs it and the wheel numbering (from 0).
+
+    Raises
+    ------
+    ValueError
+        For settings the dashboard would refuse.
+    """
     study = studies.Study([case_of(settings)], name="dashboard case")
     head = ("# Exported from the railviz dashboard: " + describe_settings(settings) + "\n"
             "# Run it with: railviz study run THIS_FILE.toml --out studies/dashboard_case\n"
@@ -43,7 +79,25 @@ def _float(value: float) -> str:
 
 
 def python_script(settings: dict) -> str:
-    """A Python script that runs the case with the public railviz API and prints its maxima."""
+    """A Python script that runs the case with the public railviz API and prints its maxima.
+
+    Parameters
+    ----------
+    settings : dict
+        The dashboard's controls in display units (km/h, mm, MN/m, µs, ...), as
+        :meth:`~railviz.app.state.SimulationControls.settings` gives them.
+
+    Returns
+    -------
+    str
+        The script's text, in SI units: the preset track with the changed values, the
+        irregularity, and ``railviz.simulate`` with the run's time step, start and filter.
+
+    Raises
+    ------
+    ValueError
+        For settings the dashboard would refuse.
+    """
     s = settings
     inputs = build_inputs(s)
     preset = presets.track(s["track"])
@@ -104,6 +158,18 @@ def python_script(settings: dict) -> str:
 
 
 def file_stem(settings: dict) -> str:
-    """A file name stem for the case: 'railviz_ALn688_alcamo-marsala_90kmh'."""
+    """A file name stem for the case: 'railviz_ALn688_alcamo-marsala_90kmh'.
+
+    Parameters
+    ----------
+    settings : dict
+        The dashboard's controls; only the vehicle, the track and the speed [km/h] are used
+        (missing ones are left empty).
+
+    Returns
+    -------
+    str
+        Letters, digits, ``_``, ``.`` and ``-`` only: safe as a file name.
+    """
     raw = f"railviz_{settings.get('vehicle', '')}_{settings.get('track', '')}_{settings.get('speed_kmh', 0):g}kmh"
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", raw)

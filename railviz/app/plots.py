@@ -37,7 +37,17 @@ MAX_PINS = 6
 
 @dataclass(frozen=True)
 class Axis:
-    """A quantity on an axis: column name, label and unit."""
+    """A quantity on an axis: column name, label and unit.
+
+    Attributes
+    ----------
+    name : str
+        Name of the data column (and of the x-axis in a figure's data source).
+    label : str
+        The quantity's name for people, e.g. ``"Rail acceleration"``.
+    unit : str
+        Its display unit, e.g. ``"m/s²"``.
+    """
 
     name: str
     label: str
@@ -72,7 +82,21 @@ X_AXES = {"time": "time", "position of the first wheel": "position"}
 
 @dataclass
 class Series:
-    """One curve: its name (legend and hover), points and style."""
+    """One curve: its name (legend and hover), points and style.
+
+    Attributes
+    ----------
+    name : str
+        The curve's name in the legend and the hover, e.g. ``"wheel 3"``.
+    x, y : numpy.ndarray
+        Its points, in the units of the figure's axes.
+    color : str
+        Line colour (CSS).
+    dash : str
+        ``"solid"`` (the run on display) or ``"dashed"`` (a pinned run).
+    width : float
+        Line width [px].
+    """
 
     name: str
     x: np.ndarray
@@ -84,7 +108,22 @@ class Series:
 
 @dataclass
 class FigureData:
-    """The curves of one figure, horizontal reference lines and axis dimensions."""
+    """The curves of one figure, horizontal reference lines and axis dimensions.
+
+    Attributes
+    ----------
+    series : list of Series
+        The curves.
+    hlines : list of (float, str)
+        Horizontal reference lines: value in the y-axis's unit and what it is (the static
+        wheel loads [kN]).
+    xdim : Axis
+        The x-axis (time, position or frequency).
+    log : bool
+        Both axes logarithmic (the spectra).
+    key : tuple or None
+        What the curves depend on, if known.
+    """
 
     series: list = field(default_factory=list)
     hlines: list = field(default_factory=list)  # [(value, label)]
@@ -157,6 +196,21 @@ class RunSeries:
     A few hundred kB instead of the Result's 8 MB, so a worker process hands this (and the key
     numbers) to the server rather than the Result. Each history is ``(time [s], position of the
     first wheel [m], value)`` at the same decimated steps (:func:`decimation_indices`).
+
+    Attributes
+    ----------
+    histories : dict of str to tuple of numpy.ndarray
+        ``rail_acceleration`` [m/s²], ``sleeper_acceleration`` [m/s²], ``rail_sleeper_force``
+        [kN] and ``rail_displacement`` [mm].
+    forces : tuple of tuple of numpy.ndarray
+        Per wheel (front first): time [s], first-wheel position [m], contact force [kN].
+    irregularity : dict of int to tuple of numpy.ndarray
+        Wheel index (0-based) -> its position [m] and the irregularity under it [mm] (down
+        positive).
+    spectra : dict of str to tuple of numpy.ndarray
+        ``"rail"``, ``"sleeper"`` -> frequency [Hz] and acceleration PSD [(m/s²)²/Hz].
+    static_loads : tuple of float
+        The distinct static wheel loads [kN].
     """
 
     histories: dict  # rail_acceleration [m/s²], sleeper_acceleration [m/s²], rail_sleeper_force [kN], rail_displacement [mm]
@@ -289,9 +343,21 @@ def _profile_key(settings: dict) -> tuple:
 def figure_data(current: RunOutcome, pins=(), x_axis: str = "time") -> dict[str, FigureData]:
     """The series of every figure for the run on display and the pinned runs.
 
-    ``pins`` are successful :class:`RunOutcome` objects, drawn dashed, one colour each, with a
-    label naming the settings in which they differ from the others. ``x_axis`` is ``"time"``
-    or ``"position"`` (of the first wheel, so runs at different speeds line up along the track).
+    Parameters
+    ----------
+    current : RunOutcome
+        The successful run on display (full or compact), drawn solid.
+    pins : sequence of RunOutcome, optional
+        Pinned runs, drawn dashed, one colour each, with a label naming the settings in which
+        they differ from the others; failed ones and those beyond :data:`MAX_PINS` are left out.
+    x_axis : str, optional
+        ``"time"`` [s] or ``"position"`` of the first wheel [m] for the time histories, so that
+        runs at different speeds line up along the track.
+
+    Returns
+    -------
+    dict of str to FigureData
+        One entry per name of :data:`PLOT_NAMES`, in display units (m/s², kN, mm, Hz).
     """
     pins = [p for p in pins if p is not None and p.ok][:MAX_PINS]
     runs = [current, *pins]
@@ -341,7 +407,15 @@ def figure_data(current: RunOutcome, pins=(), x_axis: str = "time") -> dict[str,
 # --- Bokeh figures ---------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Style:
-    """How the figures look: presentation mode (larger fonts) and legends."""
+    """How the figures look: presentation mode (larger fonts) and legends.
+
+    Attributes
+    ----------
+    presentation : bool
+        Larger fonts and taller figures, for a projector.
+    legends : bool
+        Legends beside the figures.
+    """
 
     presentation: bool = False
     legends: bool = True
@@ -472,6 +546,12 @@ class FigureSet:
     browser: the browser then sends no ranges back after each run, and rounded ends keep the
     tick labels, so the browser need not lay a figure out again. A range the visitor zoomed or
     panned is left as it is (its reset tool returns to the newest run's ends).
+
+    Parameters
+    ----------
+    pane_factory : callable
+        ``pane_factory(name)`` gives the Panel pane that shows the figure ``name`` (one of
+        :data:`PLOT_NAMES`); the panes stay, their objects are replaced.
     """
 
     def __init__(self, pane_factory):
@@ -489,7 +569,19 @@ class FigureSet:
         self.rebuilds = 0  # figures built anew (in-place updates do not count)
 
     def fits(self, data: dict[str, FigureData], style: Style) -> bool:
-        """True if all of ``data`` can go into the figures on display (same series, same style)."""
+        """True if all of ``data`` can go into the figures on display (same series, same style).
+
+        Parameters
+        ----------
+        data : dict of str to FigureData
+            The figures' series (:func:`figure_data`).
+        style : Style
+            How they are to look.
+
+        Returns
+        -------
+        bool
+        """
         return style == self._style and all(self._fits(name, data[name]) for name in PLOT_NAMES)
 
     def _fits(self, name: str, fig: FigureData) -> bool:
@@ -505,8 +597,21 @@ class FigureSet:
         self._ends[rng] = ends
 
     def show(self, data: dict[str, FigureData], style: Style) -> bool:
-        """Show ``data``; True if it all went in place into the data sources, False if any
-        figure was built anew."""
+        """Show ``data`` in the figures, in place where the series and the style allow.
+
+        Parameters
+        ----------
+        data : dict of str to FigureData
+            The figures' series (:func:`figure_data`), one per name of :data:`PLOT_NAMES`.
+        style : Style
+            How they are to look; a change of style builds every figure anew.
+
+        Returns
+        -------
+        bool
+            True if it all went in place into the data sources, False if any figure was built
+            anew (its pane's object replaced).
+        """
         from bokeh.models import Range1d
 
         if style != self._style:
@@ -557,7 +662,24 @@ class FigureSet:
 
 # --- static export (matplotlib) -------------------------------------------------------------------
 def png_of(data: dict[str, FigureData], caption: str, dpi: int = 110) -> bytes:
-    """All figures as one PNG, with ``caption`` (the settings) under them."""
+    """All figures as one PNG, with ``caption`` (the settings) under them.
+
+    Drawn with matplotlib, so no browser is needed.
+
+    Parameters
+    ----------
+    data : dict of str to FigureData
+        The figures' series (:func:`figure_data`), one per name of :data:`PLOT_NAMES`.
+    caption : str
+        Text in the last panel, wrapped at 70 characters; line breaks kept.
+    dpi : int, optional
+        Resolution [dots per inch] of the 14 x 16 inch image.
+
+    Returns
+    -------
+    bytes
+        The PNG file's content.
+    """
     import matplotlib
 
     matplotlib.use("Agg", force=False)

@@ -28,7 +28,25 @@ NAMES = {"euler": "Euler rail", "timoshenko": "Timoshenko rail"}
 
 
 class ReceptanceView(pn.viewable.Viewer):
-    """Receptance, resonances and decay rate of the session's track."""
+    """Receptance, resonances and decay rate of the session's track.
+
+    Computed in the worker pool while the tab is on display (:attr:`active`), again when a
+    track control or one of the tab's own changes.
+
+    Parameters
+    ----------
+    controls : SimulationControls
+        The session's controls; their track (with its fastener and ground values) is shown.
+    pool : RunPool or LocalPool
+        Where the receptance is computed (:func:`railviz.app.worker.receptance_job`).
+    session : str
+        The session's id in the pool (its own queue for the receptance).
+    schedule : callable
+        ``schedule(function, *args)`` runs ``function`` on the page's event loop (results come
+        back on a pool thread).
+    **params
+        Values of the tab's parameters.
+    """
 
     position = param.Selector(default="midspan", objects={"mid-span (between sleepers)": "midspan",
                                                           "over a sleeper": "sleeper"},
@@ -38,7 +56,7 @@ class ReceptanceView(pn.viewable.Viewer):
     points = param.Integer(default=200, bounds=(20, 1000), label="Frequencies",
                            doc="How many frequencies, log-spaced.")
     active = param.Boolean(default=False, doc="True while the tab is on display.")
-    message = param.String(default="")
+    message = param.String(default="", doc="The line above the figures: the resonances, or why nothing is shown.")
 
     def __init__(self, controls, pool, session: str, schedule, **params):
         super().__init__(**params)
@@ -141,8 +159,16 @@ def _shape(value: dict) -> tuple:
 
 
 class ReceptanceFigures:
-    """Bokeh figures of a :func:`railviz.app.worker.receptance_job` result, updated in place
-    by :meth:`update` with another result of the same :attr:`shape` (new data, no new figure)."""
+    """Bokeh figures of a :func:`railviz.app.worker.receptance_job` result, updated in place.
+
+    :meth:`update` takes another result of the same :attr:`shape` (new data, no new figure).
+
+    Parameters
+    ----------
+    value : dict
+        A receptance result: ``frequency`` [Hz], per rail model the receptance magnitude [m/N]
+        and phase [°] and the named resonances [Hz], and the decay rate by band [dB/m].
+    """
 
     def __init__(self, value: dict):
         self.shape = _shape(value)
@@ -202,7 +228,14 @@ class ReceptanceFigures:
         self.figures["decay"] = p
 
     def update(self, value: dict) -> None:
-        """Show another result of the same shape."""
+        """Show another result of the same shape (new data, the same figures).
+
+        Parameters
+        ----------
+        value : dict
+            A receptance result with the same rail models and named resonances as the one the
+            figures were built for (:attr:`shape`).
+        """
         f = value["frequency"]
         for key, model, source in self._curves:
             magnitude, phase = value["curves"][model]
@@ -217,5 +250,16 @@ class ReceptanceFigures:
 
 
 def figures_of(value: dict) -> dict:
-    """Bokeh figures of a :func:`railviz.app.worker.receptance_job` result."""
+    """Bokeh figures of a :func:`railviz.app.worker.receptance_job` result.
+
+    Parameters
+    ----------
+    value : dict
+        The receptance result (see :class:`ReceptanceFigures`).
+
+    Returns
+    -------
+    dict of str to bokeh.plotting.figure
+        ``"magnitude"``, ``"phase"`` and ``"decay"``.
+    """
     return ReceptanceFigures(value).figures

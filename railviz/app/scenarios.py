@@ -13,7 +13,19 @@ __all__ = ["Scenario", "SCENARIOS", "scenario_names"]
 
 @dataclass(frozen=True)
 class Scenario:
-    """Settings for the controls, a pinned comparison (optional) and an explanation."""
+    """Settings for the controls, a pinned comparison (optional) and an explanation.
+
+    Attributes
+    ----------
+    name : str
+        The scenario's name in the menu.
+    settings : dict
+        Controls the scenario sets, in display units (the others keep the default case's).
+    explanation : str
+        What to look at, shown above the plots.
+    compare_with : dict
+        Changes to ``settings`` for the run pinned beside it (empty: no comparison).
+    """
 
     name: str
     settings: dict

@@ -53,7 +53,21 @@ def study_root() -> Path:
 
 
 def studies_under(root: Path, depth: int = 2) -> list[str]:
-    """Study folders (holding results.csv) under ``root``, as paths relative to it."""
+    """Study folders (holding results.csv) under ``root``, as paths relative to it.
+
+    Parameters
+    ----------
+    root : path
+        The study root; a folder that does not exist has no studies.
+    depth : int, optional
+        How many folder levels below ``root`` are searched [-] (``root`` itself too).
+
+    Returns
+    -------
+    list of str
+        Relative paths (``"."`` for ``root`` itself), sorted per level; a folder reached
+        through a link that leads outside ``root`` is left out.
+    """
     root = Path(root)
     if not root.is_dir():
         return []
@@ -68,7 +82,25 @@ def studies_under(root: Path, depth: int = 2) -> list[str]:
 
 
 def resolve_study(root: Path, name: str) -> Path:
-    """The study folder ``name`` under ``root``; ValueError if it lies outside (links included)."""
+    """The study folder ``name`` under ``root``.
+
+    Parameters
+    ----------
+    root : path
+        The study root.
+    name : str
+        The folder relative to ``root`` (one of :func:`studies_under`).
+
+    Returns
+    -------
+    pathlib.Path
+        The folder, absolute, links resolved.
+
+    Raises
+    ------
+    ValueError
+        If the folder lies outside ``root`` (through ``..`` or a link).
+    """
     root = Path(root).resolve()
     folder = (root / name).resolve()
     if not folder.is_relative_to(root):
@@ -89,7 +121,23 @@ def regenerate_command() -> str:
 
 
 def load_tables(path=None) -> tuple[dict | None, str]:
-    """(tables, message): the precomputed tables, or None and a message saying why not."""
+    """The precomputed sensitivity tables, or None and a message saying why not.
+
+    Parameters
+    ----------
+    path : path, optional
+        A table file written by ``railviz.sensitivity.write_precomputed``; default the
+        environment variable ``RAILVIZ_SENSITIVITY_TABLE``, else the tables shipped with
+        railviz.
+
+    Returns
+    -------
+    tables : dict or None
+        The tables (``railviz.sensitivity.load_precomputed``), None if they cannot be used.
+    message : str
+        '' with tables; else why not (the kind of error only, never the file's contents) and
+        the command that regenerates them.
+    """
     path = path or os.environ.get(TABLE_ENV) or None
     try:
         tables = _sensitivity_module().load_precomputed(path)
@@ -132,27 +180,48 @@ def symbols_table() -> pd.DataFrame:
 
 
 class SensitivityView(pn.viewable.Viewer):
-    """Bar charts of each output's input contributions and group totals: ANN and Sobol."""
+    """Bar charts of each output's input contributions and group totals: ANN and Sobol.
+
+    Parameters
+    ----------
+    path : path, optional
+        The table file to show (see :func:`load_tables`).
+    root : path, optional
+        The study root under which a rerun may open study folders; default
+        :func:`study_root`.
+    **params
+        Values of the tab's parameters.
+    """
 
     output_set = param.Selector(default="dynamic", objects={"dynamic (relative and increments)": "dynamic",
                                                             "absolute (the paper's maxima)": "absolute"},
                                 label="Outputs", doc="Dynamic outputs isolate the dynamics (relative "
                                 "displacements, force increments over the static load); absolute ones "
                                 "are the paper's maxima, dominated by the profile and the static load.")
-    output = param.Selector(default=None, objects=[], label="Output")
-    ann_method = param.Selector(default="garson", objects=["garson", "olden"], label="ANN method")
+    output = param.Selector(default=None, objects=[], label="Output",
+                            doc="The output whose input contributions the charts show.")
+    ann_method = param.Selector(default="garson", objects=["garson", "olden"], label="ANN method",
+                                doc="How the networks' weights are turned into input shares: Garson "
+                                    "(magnitudes) or Olden (signed products).")
     sobol_index = param.Selector(default="ST", objects={"total ST": "ST", "first-order S1": "S1"},
-                                 label="Sobol index")
+                                 label="Sobol index",
+                                 doc="Total index (with every interaction) or first-order index (the input "
+                                     "alone).")
     study_dir = param.Selector(default=None, objects=[], allow_None=True, check_on_set=True,
                                label="Study folder (for a rerun)",
                                doc="A finished study (a folder with results.csv) under the server's study root.")
-    networks = param.Integer(default=60, bounds=(2, 500), label="Networks per output")
-    epochs_min = param.Integer(default=100_000, bounds=(100, 2_000_000), label="Epochs, min")
-    epochs_max = param.Integer(default=200_000, bounds=(100, 2_000_000), label="Epochs, max")
-    seed = param.Integer(default=0, bounds=(0, 2**32 - 1), label="Seed")
-    message = param.String(default="")
-    source = param.String(default="")
-    running = param.Boolean(default=False)
+    networks = param.Integer(default=60, bounds=(2, 500), label="Networks per output",
+                             doc="How many networks a rerun trains for each output; the paper trained 60.")
+    epochs_min = param.Integer(default=100_000, bounds=(100, 2_000_000), label="Epochs, min",
+                               doc="Fewest training epochs of a network in a rerun.")
+    epochs_max = param.Integer(default=200_000, bounds=(100, 2_000_000), label="Epochs, max",
+                               doc="Most training epochs of a network in a rerun.")
+    seed = param.Integer(default=0, bounds=(0, 2**32 - 1), label="Seed",
+                         doc="Draws the networks' starting weights and the Sobol samples of a rerun; the "
+                             "same seed gives the same tables.")
+    message = param.String(default="", doc="Why the charts cannot be shown ('' when they can).")
+    source = param.String(default="", doc="Where the tables on display come from.")
+    running = param.Boolean(default=False, doc="True while a rerun runs.")
 
     def __init__(self, path=None, root=None, **params):
         super().__init__(**params)

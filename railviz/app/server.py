@@ -48,7 +48,25 @@ def _extensions():
 
 
 def restore_from_url(view: SimulationView, query: dict) -> list[str]:
-    """Set the controls from URL query values (track first); the refused values' messages."""
+    """Set the controls from URL query values, the track first.
+
+    The track comes first, so that a link's own fastener and ground values are not replaced by
+    the preset's. Each value goes through :meth:`SimulationControls.try_set`: a refused one
+    changes nothing.
+
+    Parameters
+    ----------
+    view : SimulationView
+        The session whose controls are set.
+    query : dict of str to str
+        The page's query parameters (control name -> value as typed in the link, display
+        units); names that are not controls are ignored.
+
+    Returns
+    -------
+    list of str
+        The messages of the refused values (empty if all were taken).
+    """
     problems = []
     names = [n for n in ("track", *SIMULATION_PARAMETERS) if n in query]
     for name in dict.fromkeys(names):
@@ -73,8 +91,26 @@ def help_panel():
 
 
 def create_app(pool: RunPool | None = None, study_root=None):
-    """Build one session's page: controls in the sidebar; simulation, compare and sweep,
-    track receptance, sensitivity and help tabs."""
+    """Build one session's page.
+
+    The controls sit in the sidebar; the tabs are the simulation, compare and sweep, track
+    receptance, sensitivity and help. In a served session the controls follow the page's
+    URL, and the page is sent with the run's plots if the pool has kept it.
+
+    Parameters
+    ----------
+    pool : RunPool, optional
+        The worker pool; default the server's (:func:`railviz.app.pool.get_pool`), started
+        here if it is not yet.
+    study_root : path, optional
+        Folder under which the sensitivity tab may open study folders; default the server's
+        (``railviz app --study-root``, else ``RAILVIZ_STUDY_ROOT`` or ``./studies``).
+
+    Returns
+    -------
+    panel.template.BootstrapTemplate
+        The page; its ``view`` and ``sensitivity`` attributes are the session's views.
+    """
     if not _EXTENSIONS_FOR_ALL:  # under `panel serve` each session loads them (0.1 s of a page)
         _extensions()
     pool = pool or get_pool()

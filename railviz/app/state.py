@@ -202,8 +202,22 @@ _CORRUGATION_PARAMETERS = {"corrugation_wavelength_mm", "corrugation_depth_um", 
 
 
 def unused_parameters(settings: dict) -> set[str]:
-    """Parameters that do not enter the run with these settings (e.g. a joint's depth when the
-    defect is a wheel flat): changing them alone needs no new simulation."""
+    """Parameters that do not enter the run with these settings.
+
+    E.g. a joint's depth when the defect is a wheel flat: changing them alone needs no new
+    simulation.
+
+    Parameters
+    ----------
+    settings : dict
+        The controls in display units, as :meth:`SimulationControls.settings` gives them
+        (every name of :data:`SIMULATION_PARAMETERS`).
+
+    Returns
+    -------
+    set of str
+        Names of :data:`SIMULATION_PARAMETERS` the run ignores.
+    """
     unused = set().union(*(names for defect, names in _DEFECT_PARAMETERS.items()
                            if defect != settings["defect"]))
     if settings["spectrum"] == NO_IRREGULARITY:
@@ -256,12 +270,35 @@ class RunBudget:
                 f"{self.max_seconds:g} s of computing.")
 
     def work(self, inputs: "SimulationInputs") -> float:
-        """Step-DOFs of a run: steps x degrees of freedom [-] (a proxy for its cost)."""
+        """Step-DOFs of a run: steps x degrees of freedom [-] (a proxy for its cost).
+
+        Parameters
+        ----------
+        inputs : SimulationInputs
+            The run (:func:`build_inputs`).
+
+        Returns
+        -------
+        float
+            ``steps * (K + 2 N + 10 V)`` [-]: rail modes, sleepers and ballast masses, vehicles.
+        """
         return float(inputs.steps) * (inputs.track.n_modes + 2 * inputs.track.n_sleepers
                                       + 10 * len(inputs.train.vehicles))
 
     def check(self, inputs: "SimulationInputs") -> None:
-        """Raise :class:`BudgetExceeded`, in the controls' units, if the run is too large."""
+        """Raise :class:`BudgetExceeded`, in the controls' units, if the run is too large.
+
+        Parameters
+        ----------
+        inputs : SimulationInputs
+            The run (:func:`build_inputs`).
+
+        Raises
+        ------
+        BudgetExceeded
+            If the train has more vehicles, the section is longer [m] or the run has more time
+            steps than this budget allows; the message says which and what to change.
+        """
         n = len(inputs.train.vehicles)
         if n > self.max_vehicles:
             raise BudgetExceeded(f"Vehicles in the train: this server runs at most {self.max_vehicles} "
@@ -280,7 +317,24 @@ DEFAULT_BUDGET = RunBudget()
 
 @dataclass(frozen=True)
 class SimulationInputs:
-    """The railviz objects and options of one run, in SI units."""
+    """The railviz objects and options of one run, in SI units.
+
+    Attributes
+    ----------
+    train : railviz.Train
+        The train.
+    track : railviz.Track
+        The track section, lengthened for a long train.
+    speed : float
+        Running speed [m/s].
+    irregularity : railviz.irregularity object or None
+        The vertical profile under the wheels (None: a smooth rail).
+    options : dict
+        Keyword arguments of :func:`railviz.simulate`: ``dt`` [s], ``initial`` and
+        ``filter_cutoff`` [Hz].
+    steps : int
+        Time steps of the run [-].
+    """
 
     train: Any  # railviz.Train
     track: Any  # railviz.Track (lengthened for a long train)
@@ -301,6 +355,25 @@ class RunOutcome:
     A run from a worker process carries, instead of the Result (8 MB), its key numbers
     (``summary``, as :func:`summarize` gives them) and its plot-ready curves (``series``,
     :class:`railviz.app.plots.RunSeries`); :meth:`compact` makes that form.
+
+    Attributes
+    ----------
+    settings : dict
+        The controls in display units, as run.
+    result : railviz.Result or None
+        The run's Result; None on error or in the compact form.
+    error : str or None
+        Why the run failed, for the page (None: it succeeded).
+    elapsed : float
+        Wall time of building and running [s].
+    label : str
+        The settings in one line (:func:`describe_settings`).
+    notes : tuple of str
+        What the run cannot resolve, in the controls' units (:func:`resolution_notes`).
+    summary : dict or None
+        Key numbers ``{name: (value, unit)}`` in the compact form.
+    series : railviz.app.plots.RunSeries or None
+        Plot-ready curves in the compact form.
     """
 
     settings: dict  # the controls in display units, as run
@@ -388,8 +461,16 @@ class SimulationControls(param.Parameterized):
     """Controls of one dashboard session, in engineering units.
 
     A change of ``track`` fills the fastener, ground, mode-count, joint-position and
-    corrugated-stretch-centre controls from that preset and says in :attr:`notice` which edited values it replaced; :meth:`reset`
-    restores them. A change of spectrum family keeps the class chosen before in that family.
+    corrugated-stretch-centre controls from that preset and says in :attr:`notice` which
+    edited values it replaced; :meth:`reset` restores them. A change of spectrum family keeps
+    the class chosen before in that family. Each parameter's ``doc`` says what it is, in the
+    words of its tooltip on the page.
+
+    Parameters
+    ----------
+    **params
+        Values of the controls, in display units; those of a track preset that are not given
+        come from the preset of ``track``.
     """
 
     # vehicle and train
@@ -544,6 +625,23 @@ class SimulationControls(param.Parameterized):
 
         A refused value changes nothing. The message gives the allowed range in the control's
         unit, e.g. ``"Speed: -5 km/h refused; allowed from 1 to 720 km/h."``.
+
+        Parameters
+        ----------
+        name : str
+            The control, e.g. ``"speed_kmh"``.
+        value : object
+            The value as typed (text or number, in the control's unit) or chosen.
+
+        Returns
+        -------
+        str
+            '' if the value was set, else why it was refused.
+
+        Raises
+        ------
+        KeyError
+            If ``name`` is not a control.
         """
         p = self.param[name]
         unit, label = unit_of(p), title_of(p)
@@ -618,7 +716,23 @@ class SimulationControls(param.Parameterized):
         return {name: getattr(self, name) for name in SIMULATION_PARAMETERS}
 
     def build(self, budget: RunBudget | None = None) -> SimulationInputs:
-        """Build the railviz objects; raises ValueError with a message for the user."""
+        """Build the railviz objects of the current settings (:func:`build_inputs`).
+
+        Parameters
+        ----------
+        budget : RunBudget, optional
+            The server's limits; None checks none.
+
+        Returns
+        -------
+        SimulationInputs
+
+        Raises
+        ------
+        ValueError
+            With a message for the user, in the controls' units (:class:`BudgetExceeded` for
+            a run over ``budget``).
+        """
         return build_inputs(self.settings(), budget)
 
     def max_time_step_us(self) -> float | None:
@@ -631,7 +745,20 @@ class SimulationControls(param.Parameterized):
 
 
 def describe_settings(settings: dict) -> str:
-    """The settings in one line, e.g. 'ALn688 on alcamo-marsala at 90 km/h, FRA 6, seed 1'."""
+    """The settings in one line, e.g. 'ALn688 on alcamo-marsala at 90 km/h, FRA 6, seed 1'.
+
+    Parameters
+    ----------
+    settings : dict
+        The controls in display units, as :meth:`SimulationControls.settings` gives them
+        (every name of :data:`SIMULATION_PARAMETERS`).
+
+    Returns
+    -------
+    str
+        Train, track, speed [km/h], irregularity and defects, a rail model other than Euler's,
+        and each fastener or ground value that differs from the track preset's.
+    """
     n = settings["n_vehicles"]
     train = settings["vehicle"] if n == 1 else f"{n} × {settings['vehicle']}"
     irr = "smooth rail" if settings["spectrum"] == NO_IRREGULARITY else (
@@ -734,6 +861,19 @@ def _irregularity(s: dict, track, vehicle, n_wheels: int):
 def build_inputs(settings: dict, budget: RunBudget | None = None) -> SimulationInputs:
     """Convert display-unit settings to SI, build the railviz objects and check the budget.
 
+    Parameters
+    ----------
+    settings : dict
+        The controls in display units, as :meth:`SimulationControls.settings` gives them
+        (every name of :data:`SIMULATION_PARAMETERS`).
+    budget : RunBudget, optional
+        The server's limits; None checks none.
+
+    Returns
+    -------
+    SimulationInputs
+        The run's train, track, speed, irregularity and options, in SI units.
+
     Raises
     ------
     ValueError
@@ -777,8 +917,25 @@ class RunTimedOut(RunCancelled):
 def run_inputs(inputs: SimulationInputs, callback=None):
     """Run :func:`railviz.simulate` on built inputs (may raise).
 
-    ``callback(fraction_done)`` is called between chunks of steps; raising
-    :class:`RunCancelled` in it abandons the run.
+    Parameters
+    ----------
+    inputs : SimulationInputs
+        The run (:func:`build_inputs`).
+    callback : callable, optional
+        ``callback(fraction_done)``, called between chunks of steps with the fraction done
+        [-]; raising :class:`RunCancelled` in it abandons the run.
+
+    Returns
+    -------
+    railviz.Result
+        The run's time histories and maxima.
+
+    Raises
+    ------
+    RunCancelled
+        From ``callback``.
+    railviz.SimulationDivergedError
+        If the time integration diverges.
     """
     return railviz.simulate(inputs.train, inputs.track, inputs.speed, inputs.irregularity,
                             callback=callback, **inputs.options)
@@ -787,7 +944,27 @@ def run_inputs(inputs: SimulationInputs, callback=None):
 def run_settings(settings: dict, callback=None, budget: RunBudget | None = None) -> RunOutcome:
     """Build and run; any failure becomes a message in the outcome (the app keeps working).
 
-    Only :class:`RunCancelled`, raised by ``callback``, propagates.
+    Parameters
+    ----------
+    settings : dict
+        The controls in display units, as :meth:`SimulationControls.settings` gives them
+        (every name of :data:`SIMULATION_PARAMETERS`).
+    callback : callable, optional
+        ``callback(fraction_done)`` between chunks of steps (see :func:`run_inputs`).
+    budget : RunBudget, optional
+        The server's limits; None checks none.
+
+    Returns
+    -------
+    RunOutcome
+        The Result and what the run cannot resolve, or the error message for the page (bad
+        input, over the budget, diverged, failed); the wall time either way [s].
+
+    Raises
+    ------
+    RunCancelled
+        Raised by ``callback`` (also :class:`RunTimedOut`): the only exception that
+        propagates.
     """
     start = time.perf_counter()
     label = describe_settings(settings)
@@ -850,7 +1027,21 @@ def _resolution_note(limit) -> str:
 
 # --- key numbers ----------------------------------------------------------------------------------
 def summarize(outcome: RunOutcome) -> dict[str, tuple[Any, str]]:
-    """Key numbers of a successful run, in display units: {name: (value, unit)}."""
+    """Key numbers of a successful run, in display units.
+
+    Parameters
+    ----------
+    outcome : RunOutcome
+        A successful run: its Result, or the summary of its compact form.
+
+    Returns
+    -------
+    dict of str to (value, str)
+        ``{name: (value, unit)}``: degrees of freedom, static wheel load [kN], peak and minimum
+        contact force [kN], dynamic factor [-], peak rail and sleeper accelerations [m/s²],
+        peak rail–sleeper force [kN], peak rail displacement [mm], steps with loss of contact,
+        solver run time [s].
+    """
     if outcome.summary is not None:
         return outcome.summary
     r = outcome.result
@@ -889,5 +1080,17 @@ PEAKS = {
 
 
 def peaks(result) -> dict[str, float]:
-    """The :data:`PEAKS` of one result, in display units."""
+    """The :data:`PEAKS` of one result, in display units.
+
+    Parameters
+    ----------
+    result : railviz.Result
+        A run.
+
+    Returns
+    -------
+    dict of str to float
+        Name of :data:`PEAKS` -> its value in that peak's unit (kN, m/s², mm, or - for the
+        dynamic factor).
+    """
     return {name: fn(result) for name, (_, _, fn) in PEAKS.items()}

@@ -28,7 +28,24 @@ MAX_POINTS = 15
 
 
 class SweepView(pn.viewable.Viewer):
-    """A sweep of one control over a range, plotting a chosen peak."""
+    """A sweep of one control over a range, plotting a chosen peak.
+
+    Each point is a run of the settings on display with the control varied, computed in the
+    worker pool one after another.
+
+    Parameters
+    ----------
+    controls : SimulationControls
+        The session's controls: the settings every point starts from.
+    pool : RunPool or LocalPool
+        Where the points run (:func:`railviz.app.worker.peak_job`).
+    session : str
+        The session's id in the pool (the sweep has a queue of its own).
+    schedule : callable
+        ``schedule(function, *args)`` runs ``function`` on the page's event loop.
+    **params
+        Values of the sweep's parameters.
+    """
 
     variable = param.Selector(default="speed_kmh", objects={
         SimulationControls.param[v].label: v for v in SWEEP_VARIABLES}, label="Vary",

@@ -41,19 +41,66 @@ NO_SCENARIO = "(choose a scenario)"
 
 
 class LocalPool:
-    """Runs every job at once in the calling thread: the pool of tests and notebooks."""
+    """Runs every job at once in the calling thread: the pool of tests and notebooks.
+
+    Parameters
+    ----------
+    budget : RunBudget, optional
+        The limits each job gets.
+    """
 
     def __init__(self, budget=DEFAULT_BUDGET):
         self.budget = budget
 
     def submit(self, session, kind, settings, on_done, function=worker.run_job, cancel_running=True):
+        """Run a job now and hand its value to ``on_done`` (as :meth:`RunPool.submit` would).
+
+        Parameters
+        ----------
+        session, kind : str
+            Whose job and which kind (unused: nothing waits here).
+        settings : dict
+            The controls in display units.
+        on_done : callable
+            Called with the job's value.
+        function : callable, optional
+            The job (:mod:`railviz.app.worker`), called as ``function(None, settings, budget)``.
+        cancel_running : bool, optional
+            Unused: no job runs while another is submitted.
+
+        Returns
+        -------
+        str
+            ``"queued"``.
+        """
         on_done(function(None, dict(settings), self.budget))
         return "queued"
 
     def cancel(self, session, kind=None):
-        pass
+        """Nothing to cancel: every job ran when it was submitted.
+
+        Parameters
+        ----------
+        session : str
+            The session.
+        kind : str, optional
+            The kind of job.
+        """
 
     def queue_position(self, session, kind="run"):
+        """Jobs ahead of this session's waiting one: always 0 here.
+
+        Parameters
+        ----------
+        session : str
+            The session.
+        kind : str, optional
+            The kind of job.
+
+        Returns
+        -------
+        int
+        """
         return 0
 
 
@@ -66,7 +113,18 @@ def _format(value, unit):
 
 
 def summary_html(outcome: RunOutcome | None) -> str:
-    """The key numbers of a run as an HTML grid (a placeholder before the first run)."""
+    """The key numbers of a run as an HTML grid (a placeholder before the first run).
+
+    Parameters
+    ----------
+    outcome : RunOutcome or None
+        The run on display; None or a failed run gives the placeholder.
+
+    Returns
+    -------
+    str
+        HTML: the settings in one line, then each key number with its unit.
+    """
     if outcome is None or not outcome.ok:
         return "<div class='rv-summary rv-summary-empty'>No result yet.</div>"
     cells = []
@@ -81,7 +139,19 @@ def summary_html(outcome: RunOutcome | None) -> str:
 
 
 def pins_table(runs: list[RunOutcome]) -> pd.DataFrame:
-    """Key numbers of the runs, one row each, with their settings."""
+    """Key numbers of the runs, one row each, with their settings.
+
+    Parameters
+    ----------
+    runs : list of RunOutcome
+        Successful runs: the one on display first, then the pinned ones.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``run`` ("now", "pin 1", ...), ``settings`` and the peaks, each named with its
+        unit (e.g. ``Peak contact force [kN]``), rounded to 4 decimals.
+    """
     rows = []
     for k, run in enumerate(runs):
         numbers = summarize(run)
@@ -126,7 +196,15 @@ PRESENTATION_CSS = ":host { --bokeh-font-size: 16px; font-size: 16px; }"
 
 
 class SimulationView(pn.viewable.Viewer):
-    """Controls, figures, key numbers, comparisons and exports of one session."""
+    """Controls, figures, key numbers, comparisons and exports of one session.
+
+    Parameters
+    ----------
+    pool : RunPool or LocalPool, optional
+        Where the runs are computed; default the server's (:func:`railviz.app.pool.get_pool`).
+    **params
+        Values of the view's parameters (``controls`` default: new :class:`SimulationControls`).
+    """
 
     controls = param.ClassSelector(class_=SimulationControls, doc="The session's controls.")
     x_axis = param.Selector(default="time", objects=X_AXES, label="Time histories against",
@@ -143,7 +221,8 @@ class SimulationView(pn.viewable.Viewer):
     pins = param.List(default=[], item_type=RunOutcome, doc="Pinned runs, overlaid dashed (at most 6).")
     error = param.String(default="", doc="Message of the last failed run ('' if it succeeded).")
     busy = param.Boolean(default=False, doc="True while a computation is in progress.")
-    status = param.String(default="Starting…")
+    status = param.String(default="Starting…",
+                          doc="The status line: what is being computed, or how long the last run took.")
     runs = param.Integer(default=0, doc="Number of results delivered to the page.")
 
     def __init__(self, pool=None, **params):
@@ -173,7 +252,17 @@ class SimulationView(pn.viewable.Viewer):
 
     # -- threads and the event loop --------------------------------------------------------------
     def schedule(self, fn, *args):
-        """Run ``fn(*args)`` on the page's event loop (at once without a server)."""
+        """Run ``fn(*args)`` on the page's event loop (at once without a server).
+
+        Safe to call from any thread; nothing happens if the session has closed.
+
+        Parameters
+        ----------
+        fn : callable
+            What to run.
+        *args
+            Its arguments.
+        """
         if self._doc is None:
             fn(*args)
             return
@@ -312,7 +401,18 @@ class SimulationView(pn.viewable.Viewer):
         self.scenario = NO_SCENARIO  # the menu is ready for the next choice; the note stays
 
     def apply_scenario(self, name: str):
-        """Set the controls to a scenario; a comparison scenario also runs and pins its partner."""
+        """Set the controls to a scenario; a comparison scenario also runs and pins its partner.
+
+        Parameters
+        ----------
+        name : str
+            A name of :data:`railviz.app.scenarios.SCENARIOS`.
+
+        Raises
+        ------
+        KeyError
+            If there is no scenario of that name.
+        """
         scenario = SCENARIOS[name]
         track = scenario.settings.get("track", SimulationControls.param.track.default)
         values = {**SimulationControls(track=track).settings(), **scenario.settings}

@@ -21,7 +21,21 @@ PRIMARY = {"color": "primary"} if _NEW_BUTTONS else {"button_type": "primary"}
 
 
 def button(text: str, primary: bool = False, **kw) -> pn.widgets.Button:
-    """A button labelled ``text`` (``primary`` for the emphasised colour)."""
+    """A button labelled ``text``, for either Panel's names of a button's label and colour.
+
+    Parameters
+    ----------
+    text : str
+        The label.
+    primary : bool, optional
+        The emphasised colour.
+    **kw
+        Any other argument of :class:`panel.widgets.Button` (``css_classes``, ``disabled``, ...).
+
+    Returns
+    -------
+    panel.widgets.Button
+    """
     kw.update(PRIMARY if primary else {})
     kw["label" if _NEW_BUTTONS else "name"] = text
     return pn.widgets.Button(**kw)
@@ -99,6 +113,17 @@ class Field(pn.viewable.Viewer):
     JavaScript link between them: a page with many links is slow to build). ``widget`` is the
     number box (or the menu of a choice), ``slider`` the slider (None for a choice or a plain
     number box).
+
+    Parameters
+    ----------
+    controls : param.Parameterized
+        The controls (:class:`~railviz.app.state.SimulationControls`); a typed value goes
+        through their ``try_set``.
+    name : str
+        The parameter the field shows; its ``softbounds`` give the slider's span (none: a
+        number box alone).
+    css_class : str, optional
+        A further CSS class of the field's row (tests and style sheets find it by it).
     """
 
     def __init__(self, controls: param.Parameterized, name: str, css_class: str | None = None):
@@ -139,7 +164,13 @@ class Field(pn.viewable.Viewer):
         self._layout = None
 
     def set_large(self, large: bool) -> None:
-        """Large fonts in the number box or menu (presentation mode)."""
+        """Large fonts in the number box or menu (presentation mode).
+
+        Parameters
+        ----------
+        large : bool
+            Large (16 px) or the page's own size.
+        """
         self.widget.stylesheets = [LARGE_INPUT_CSS] if large else []
 
     def _typed(self, event):
@@ -147,7 +178,14 @@ class Field(pn.viewable.Viewer):
             self.submit(event.new)
 
     def submit(self, value) -> None:
-        """Take ``value`` as typed or slid: set the control, or refuse it next to the field."""
+        """Take ``value`` as typed or slid: set the control, or refuse it next to the field.
+
+        Parameters
+        ----------
+        value : object
+            The value, in the control's unit; a refused one leaves the control as it was and
+            the field shows why.
+        """
         problem = self._controls.try_set(self.name_, value)
         if problem:
             self._show_message(f"<span class='rv-field-message' style='color:#b00020'>{html.escape(problem)}</span>")
