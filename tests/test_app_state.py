@@ -92,6 +92,16 @@ def test_a_controls_unit_is_declared_once_and_shown_in_its_label():
     assert state.unit_of(param.Number(1.0, label="Odd [kg]")) == ""
 
 
+def test_controls_made_with_another_spectrum_family_start_on_its_own_class():
+    # the default class (FRA 6) does not exist in these families: their own default is taken
+    assert SimulationControls(spectrum="none").spectrum_class == ""
+    german = SimulationControls(spectrum="german")
+    assert german.spectrum_class in rv_irregularity.spectrum_families()["german"]
+    assert SimulationControls(spectrum="german", spectrum_class="high").spectrum_class == "high"
+    smooth = SimulationControls(spectrum="none").build()
+    assert smooth.irregularity is None
+
+
 def test_the_train_slider_spans_the_budgets_vehicles():
     assert SimulationControls.param.n_vehicles.softbounds == (1, state.RunBudget().max_vehicles)
 

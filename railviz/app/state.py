@@ -614,7 +614,11 @@ class SimulationControls(param.Parameterized):
 
     def __init__(self, **params):
         super().__init__(**params)
-        self._last_class = {self.spectrum: self.spectrum_class}
+        # The class given (or the default, FRA's 6) is remembered only for a family that has it:
+        # SimulationControls(spectrum="none") or (spectrum="german") then start on that
+        # family's own default class.
+        classes = spectrum_families().get(self.spectrum, {"": ""})
+        self._last_class = {self.spectrum: self.spectrum_class} if self.spectrum_class in classes else {}
         # Fill from the track preset whatever the caller did not set explicitly.
         self._fill_from_track(skip=set(params))
         self._update_classes()
