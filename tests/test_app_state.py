@@ -90,6 +90,8 @@ def test_a_controls_unit_is_declared_once_and_shown_in_its_label():
     assert state.title_of(SimulationControls.param.corrugation_depth_um) == "Corrugation depth"
     # a plain parameter (no declared unit) has none, whatever its label says
     assert state.unit_of(param.Number(1.0, label="Odd [kg]")) == ""
+    with pytest.raises(ValueError, match="needs a label"):
+        state.Quantity(1.0, unit="kg")
 
 
 def test_controls_made_with_another_spectrum_family_start_on_its_own_class():

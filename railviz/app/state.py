@@ -32,7 +32,6 @@ from typing import Any
 
 import numpy as np
 import param
-from param.parameterized import Undefined
 
 import railviz
 from railviz import irregularity as rv_irregularity
@@ -153,18 +152,26 @@ class Quantity(param.Number):
     unit : str, optional
         The display unit of the value, e.g. ``"km/h"`` ('' for a pure number).
     label : str, optional
-        The control's name for people, without the unit, e.g. ``"Speed"``.
+        The control's name for people, without the unit, e.g. ``"Speed"``; needed with a
+        unit.
     **params
         Any other argument of :class:`param.Number` (``bounds``, ``softbounds``, ``step``,
         ``doc``), in ``unit``.
+
+    Raises
+    ------
+    ValueError
+        If a unit is given without a label.
     """
 
     __slots__ = ["unit"]
     _slot_defaults = dict(param.Number._slot_defaults, unit="")
 
-    def __init__(self, default=Undefined, *, unit=Undefined, label=Undefined, **params):
+    def __init__(self, default=param.Undefined, *, unit=param.Undefined, label=param.Undefined, **params):
         self.unit = unit
-        if unit not in (Undefined, "") and label is not Undefined:
+        if unit not in (param.Undefined, ""):
+            if label in (param.Undefined, None):  # the label is where the page shows the unit
+                raise ValueError(f"a Quantity in {unit!r} needs a label, got {label!r}")
             label = f"{label} [{unit}]"
         super().__init__(default=default, label=label, **params)
 
