@@ -16,7 +16,7 @@ import panel as pn
 import param
 
 from railviz.app import worker
-from railviz.app.state import PEAKS, SimulationControls, unit_of
+from railviz.app.state import PEAKS, SimulationControls, title_of, unit_of
 from railviz.app.widgets import button, param_row
 
 __all__ = ["SweepView", "SWEEP_VARIABLES"]
@@ -28,7 +28,24 @@ MAX_POINTS = 15
 
 
 class SweepView(pn.viewable.Viewer):
-    """A sweep of one control over a range, plotting a chosen peak."""
+    """A sweep of one control over a range, plotting a chosen peak.
+
+    Each point is a run of the settings on display with the control varied, computed in the
+    worker pool one after another.
+
+    Parameters
+    ----------
+    controls : SimulationControls
+        The session's controls: the settings every point starts from.
+    pool : RunPool or LocalPool
+        Where the points run (:func:`railviz.app.worker.peak_job`).
+    session : str
+        The session's id in the pool (the sweep has a queue of its own).
+    schedule : callable
+        ``schedule(function, *args)`` runs ``function`` on the page's event loop.
+    **params
+        Values of the sweep's parameters.
+    """
 
     variable = param.Selector(default="speed_kmh", objects={
         SimulationControls.param[v].label: v for v in SWEEP_VARIABLES}, label="Vary",
@@ -159,11 +176,11 @@ class SweepView(pn.viewable.Viewer):
         xs, ys = data
         p = self.controls.param[self.variable]
         label, unit, _ = PEAKS[self.peak]
-        xdim = hv.Dimension("x", label=p.label.split(" [")[0], unit=unit_of(p) or None)
+        xdim = hv.Dimension("x", label=title_of(p), unit=unit_of(p) or None)
         ydim = hv.Dimension("y", label=label, unit=None if unit == "-" else unit)
         curve = hv.Curve((xs, ys), kdims=[xdim], vdims=[ydim])
         return (curve * hv.Scatter((xs, ys), kdims=[xdim], vdims=[ydim]).opts(size=7, tools=["hover"])).opts(
-            hv.opts.Overlay(title=f"{label} against {p.label.split(' [')[0].lower()}", responsive=True,
+            hv.opts.Overlay(title=f"{label} against {title_of(p).lower()}", responsive=True,
                             height=320, show_grid=True, framewise=True, fontscale=1.1))
 
     def __panel__(self):

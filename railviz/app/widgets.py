@@ -21,15 +21,49 @@ PRIMARY = {"color": "primary"} if _NEW_BUTTONS else {"button_type": "primary"}
 
 
 def button(text: str, primary: bool = False, **kw) -> pn.widgets.Button:
-    """A button labelled ``text`` (``primary`` for the emphasised colour)."""
+    """A button labelled ``text``, for either Panel's names of a button's label and colour.
+
+    Parameters
+    ----------
+    text : str
+        The label.
+    primary : bool, optional
+        The emphasised colour.
+    **kw
+        Any other argument of :class:`panel.widgets.Button` (``css_classes``, ``disabled``, ...).
+
+    Returns
+    -------
+    panel.widgets.Button
+    """
     kw.update(PRIMARY if primary else {})
     kw["label" if _NEW_BUTTONS else "name"] = text
     return pn.widgets.Button(**kw)
 
 
 def param_row(parameterized: param.Parameterized, widths: dict[str, int]) -> pn.Row:
-    """A row of plain input widgets, one per parameter of ``parameterized`` named in ``widths``
-    (its width [px]): a menu for a choice, a number box for a number."""
+    """A row of plain input widgets, one per parameter named in ``widths``.
+
+    A choice becomes a menu, a whole number an integer box, any other number a number box;
+    each widget is linked to its parameter both ways.
+
+    Parameters
+    ----------
+    parameterized : param.Parameterized
+        The object whose parameters the widgets show and set.
+    widths : dict of str to int
+        Parameter name -> width of its widget [px], in the order of the row.
+
+    Returns
+    -------
+    panel.Row
+        The widgets, left to right.
+
+    Raises
+    ------
+    KeyError
+        If a name in ``widths`` is not a parameter of ``parameterized``.
+    """
     widgets = []
     for name, width in widths.items():
         p = parameterized.param[name]
@@ -50,7 +84,21 @@ SLIDER_CLASS = "rv-slider-"
 
 
 def slider_parameter(css_classes) -> str | None:
-    """The parameter whose slider carries ``css_classes`` (a Bokeh model's), or None."""
+    """The parameter whose slider carries ``css_classes``, or None.
+
+    A :class:`Field`'s slider carries the class :data:`SLIDER_CLASS` followed by its
+    parameter's name, so that a Bokeh model found in a document can be traced to its control.
+
+    Parameters
+    ----------
+    css_classes : iterable of str or None
+        The CSS classes of a Bokeh model (``model.css_classes``).
+
+    Returns
+    -------
+    str or None
+        The parameter's name, or None if no class marks a field's slider.
+    """
     return next((c[len(SLIDER_CLASS):] for c in css_classes or () if c.startswith(SLIDER_CLASS)), None)
 
 
@@ -65,6 +113,17 @@ class Field(pn.viewable.Viewer):
     JavaScript link between them: a page with many links is slow to build). ``widget`` is the
     number box (or the menu of a choice), ``slider`` the slider (None for a choice or a plain
     number box).
+
+    Parameters
+    ----------
+    controls : param.Parameterized
+        The controls (:class:`~railviz.app.state.SimulationControls`); a typed value goes
+        through their ``try_set``.
+    name : str
+        The parameter the field shows; its ``softbounds`` give the slider's span (none: a
+        number box alone).
+    css_class : str, optional
+        A further CSS class of the field's row (tests and style sheets find it by it).
     """
 
     def __init__(self, controls: param.Parameterized, name: str, css_class: str | None = None):
@@ -105,7 +164,13 @@ class Field(pn.viewable.Viewer):
         self._layout = None
 
     def set_large(self, large: bool) -> None:
-        """Large fonts in the number box or menu (presentation mode)."""
+        """Large fonts in the number box or menu (presentation mode).
+
+        Parameters
+        ----------
+        large : bool
+            Large (16 px) or the page's own size.
+        """
         self.widget.stylesheets = [LARGE_INPUT_CSS] if large else []
 
     def _typed(self, event):
@@ -113,7 +178,14 @@ class Field(pn.viewable.Viewer):
             self.submit(event.new)
 
     def submit(self, value) -> None:
-        """Take ``value`` as typed or slid: set the control, or refuse it next to the field."""
+        """Take ``value`` as typed or slid: set the control, or refuse it next to the field.
+
+        Parameters
+        ----------
+        value : object
+            The value, in the control's unit; a refused one leaves the control as it was and
+            the field shows why.
+        """
         problem = self._controls.try_set(self.name_, value)
         if problem:
             self._show_message(f"<span class='rv-field-message' style='color:#b00020'>{html.escape(problem)}</span>")
