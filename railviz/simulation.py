@@ -23,7 +23,6 @@ from __future__ import annotations
 import functools
 import math
 import time as _time
-import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -34,11 +33,11 @@ from threadpoolctl import ThreadpoolController
 
 from railviz._validation import (
     MAX_MODES,
-    RailvizWarning,
     check_in_range,
     check_integer,
     check_positive,
 )
+from railviz._warnings import warn
 from railviz.irregularity import (
     CombinedIrregularity,
     RandomProfile,
@@ -336,11 +335,10 @@ def _resolve_wheel_defects(irregularity, train):
             part = part.with_wheel_radius(radii[wheel])
             changed = True
         elif abs(part.wheel_radius / radii[wheel] - 1.0) > 0.01:
-            warnings.warn(
+            warn(
                 f"the wheel flat's wheel_radius ({part.wheel_radius:g} m) differs from wheel "
                 f"{wheel}'s rolling radius ({radii[wheel]:g} m): its impacts repeat every "
                 f"{2 * math.pi * part.wheel_radius:.4g} m of travel",
-                RailvizWarning,
                 stacklevel=4,
             )
         resolved.append(part)

@@ -5,7 +5,7 @@ those inside functions, ``try`` blocks and ``if TYPE_CHECKING``, and every
 ``importlib.import_module("railviz...")`` of a literal name), so that a function-level or
 by-name import cannot hide a circle or an upward dependency. The layers, lowest first::
 
-    leaves (units, parameters, validation, file writing)
+    leaves (units, parameters, validation, warnings, file writing)
       -> models (vehicle, rail, track, irregularity, presets)
       -> assembly (matrices, static states)
       -> solver (time integration, frequency response)
@@ -29,7 +29,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "railviz"
 
 #: Layer of each module, by the longest matching dotted prefix (lowest layer first).
 LAYERS = {
-    "railviz._validation": 0, "railviz._files": 0, "railviz.units": 0,
+    "railviz._validation": 0, "railviz._files": 0, "railviz._warnings": 0, "railviz.units": 0,
     "railviz.parameters": 0,
     "railviz.vehicle": 1, "railviz.rail": 1, "railviz.track": 1, "railviz.irregularity": 1,
     "railviz.presets": 1,

@@ -31,6 +31,7 @@ from railviz.studies import (
 )
 from railviz._files import atomic_write_text
 from railviz._validation import RailvizWarning
+from railviz._warnings import warn
 from railviz.studies.store import CaseStore
 
 # worker processes (loky, Dask) get this module's functions by value, not by import
@@ -291,9 +292,8 @@ def test_lost_dask_worker_keeps_the_others(tmp_path):
 
 def warning_evaluate(case):
     """The stand-in, warning twice per case the same way (as a simulation may)."""
-    for _ in range(2):
-        warnings.warn(f"a warning of every case\n  on two lines (speed > {4.0} m/s)",
-                      RailvizWarning, stacklevel=2)
+    for _ in range(2):  # railviz warns through its own function
+        warn(f"a warning of every case\n  on two lines (speed > {4.0} m/s)", stacklevel=2)
     warnings.warn("another library's warning", DeprecationWarning, stacklevel=2)
     return fake_evaluate(case)
 

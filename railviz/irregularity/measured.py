@@ -5,7 +5,6 @@ from __future__ import annotations
 import hashlib
 import math
 import os
-import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import ClassVar
@@ -13,7 +12,8 @@ from typing import ClassVar
 import numpy as np
 
 from railviz._files import atomic_write_text
-from railviz._validation import RailvizWarning, check_array_finite
+from railviz._validation import check_array_finite
+from railviz._warnings import warn
 
 from .base import Irregularity, evaluation_points, plain
 
@@ -108,10 +108,9 @@ class MeasuredProfile(Irregularity):
             raise ValueError(f"source must be a string, got {source!r}")
         peak = float(np.max(np.abs(z)))
         if peak > 0.05:
-            warnings.warn(
+            warn(
                 f"measured profile deviation reaches {peak!r} m; deviations are expected in "
                 "metres (a few mm = a few 1e-3 m)",
-                RailvizWarning,
                 stacklevel=2,
             )
         x = x.copy()

@@ -54,6 +54,7 @@ import pandas as pd
 import railviz
 from railviz._validation import RailvizWarning
 from railviz._files import railviz_version
+from railviz._warnings import collecting
 from railviz.studies.case import Case
 from railviz.studies.design import Study, StudyDefinitionError, Task
 from railviz.studies.folder import (
@@ -117,30 +118,21 @@ def _plain(value):
     return value
 
 
-# Where warnings of other libraries raised inside a case are shown once per place and process,
-# as Python's default filter would show them.
-_OTHER_WARNINGS: dict = {}
-
-
 def _evaluate_keeping_warnings(evaluate, case, record) -> dict:
     """``evaluate(case)``; railviz's warnings go into ``record["warnings"]``.
 
     A case's warnings travel in its record so that every backend reports them alike (a worker
     process would print them with their source lines, once per case); the run shows each
-    distinct one once. Other libraries' warnings are raised again, as they would have been.
+    distinct one once. They are collected by :func:`railviz._warnings.collecting`, which holds
+    each thread's own, so cases running side by side in threads keep theirs apart. Other
+    libraries' warnings are not touched: they are raised as they would have been.
     """
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        raw = dict(evaluate(case))
-    ours = [w for w in caught if issubclass(w.category, RailvizWarning)]
-    for w in caught:
-        if not issubclass(w.category, RailvizWarning):
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno,
-                                   registry=_OTHER_WARNINGS)
-    messages = list(dict.fromkeys(" ".join(str(w.message).split()) for w in ours))
-    if messages:
-        record["warnings"] = messages
-    return raw
+    with collecting() as messages:
+        try:
+            return dict(evaluate(case))
+        finally:  # a failing case keeps what it said before failing
+            if messages:
+                record["warnings"] = list(messages)
 
 
 def run_task(task: Task, evaluate: Evaluate | None = None) -> dict:
@@ -531,21 +523,36 @@ def _unique(tasks: Iterable[Task]) -> list[Task]:
     return out
 
 
+class _CaseWarnings:
+    """The warnings that records bring back: each distinct one is shown once per run.
+
+    They are raised in this process, under the user's warning filters, as a
+    :class:`RailvizWarning` without a source line (the registry is this run's own: a later run
+    shows them again).
+    """
+
+    def __init__(self):
+        self.shown: set[str] = set()
+        self._registry: dict = {}
+
+    def show(self, record) -> None:
+        for message in record.get("warnings", ()) if isinstance(record, dict) else ():
+            if message not in self.shown:
+                self.shown.add(message)
+                # no source file: Python shows one line, not a line of railviz's code
+                warnings.warn_explicit(message, RailvizWarning, "railviz study", 0,
+                                       module="railviz.studies", registry=self._registry)
+
+
 def _execute(todo, evaluate, backend, on_record, progress):
     """Run ``todo`` on ``backend``; ``on_record`` gets each record. Returns interrupted flag."""
     gen = backend.run(todo, evaluate)
-    shown: set[str] = set()
-    registry: dict = {}  # this run's own: a later run shows its warnings again
+    case_warnings = _CaseWarnings()
     try:
         for record in gen:
             on_record(record)
             progress.update(record)
-            for message in record.get("warnings", ()):
-                if message not in shown:  # each distinct warning once per run
-                    shown.add(message)
-                    # no source file: Python shows one line, not a line of railviz's code
-                    warnings.warn_explicit(message, RailvizWarning, "railviz study", 0,
-                                           module="railviz.studies", registry=registry)
+            case_warnings.show(record)
     except KeyboardInterrupt:
         backend.cancel()
         return True
@@ -560,7 +567,8 @@ def _estimate(todo: Sequence[Task]) -> tuple[int, float, int]:
     for task in todo:
         plan = seen.get(task.case_id)
         if plan is None:
-            plan = seen[task.case_id] = check_case(task.case)
+            with collecting():  # what the checks warn about, the case's run reports
+                plan = seen[task.case_id] = check_case(task.case)
         nk, ns, nw = plan.track.n_modes, plan.track.n_sleepers, plan.train.n_wheels
         steps += plan.n_steps
         # about 3 ns per mode and support per step, measured on the paper's case (24 us/step)
@@ -779,7 +787,8 @@ def run_cases(
     for task in _unique(study.tasks()):  # a case that cannot start is failed, not computed
         if task.case_id not in problems:  # the seed of a sample does not change the checks
             try:
-                check_case(task.case)
+                with collecting():  # what the checks warn about, the case's run reports
+                    check_case(task.case)
                 problems[task.case_id] = None
             except ValueError as exc:
                 problems[task.case_id] = exc

@@ -1,0 +1,116 @@
+"""A case's warnings stay with that case: cases in threads side by side, and error filters.
+
+The stand-in simulation warns for some cases only, each with a message naming its speed, so
+a record holding another case's message, or missing its own, is seen at once.
+"""
+
+import logging
+import sys
+import threading
+import time
+import warnings
+from concurrent.futures import ThreadPoolExecutor
+
+import cloudpickle
+import pytest
+
+from railviz._validation import RailvizWarning
+from railviz._warnings import collecting, warn
+from railviz.irregularity import RandomProfile
+from railviz.studies import Case, Study, run_cases, run_study
+from railviz.studies.runner import run_task
+from railviz.studies.store import CaseStore
+
+from test_studies_runner import fake_evaluate
+
+# worker processes (loky) get this module's functions by value, not by import
+cloudpickle.register_pickle_by_value(sys.modules[__name__])
+
+SPEEDS = (5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
+WARNING_SPEEDS = (10.0, 25.0, 30.0)  # the cases that warn
+
+
+def message_of(speed):
+    return f"the case at {speed:g} m/s warns"
+
+
+def warns(case) -> bool:
+    return case.speed in WARNING_SPEEDS
+
+
+def make_study():
+    return Study(tuple(Case("ETR500", "uic60-rigid-sand", v, RandomProfile("sncf", seed=1))
+                       for v in SPEEDS))
+
+
+def own_warnings(records) -> dict:
+    """speed -> the warnings its record holds ([] for none)."""
+    return {rec["speed"]: rec.get("warnings", []) for rec in records}
+
+
+def expected() -> dict:
+    return {v: [message_of(v)] if v in WARNING_SPEEDS else [] for v in SPEEDS}
+
+
+class Lockstep:
+    """Evaluate whose cases all run at once: each waits until every case has started, warns
+    (or not), then waits until every case has warned before it returns."""
+
+    def __init__(self, n):
+        self.barrier = threading.Barrier(n, timeout=60)
+
+    def __call__(self, case):
+        self.barrier.wait()
+        if warns(case):
+            warn(message_of(case.speed))
+        self.barrier.wait()
+        return fake_evaluate(case)
+
+
+def test_cases_running_at_once_in_threads_keep_their_own_warnings():
+    tasks = make_study().tasks()
+    evaluate = Lockstep(len(tasks))
+    with ThreadPoolExecutor(len(tasks)) as pool:
+        records = list(pool.map(lambda t: run_task(t, evaluate), tasks))
+    assert [r["status"] for r in records] == ["ok"] * len(tasks)
+    got = own_warnings({**r, "speed": t.case.speed} for t, r in zip(tasks, records))
+    assert got == expected()
+
+
+def staggered_evaluate(case):
+    """Warns a little after starting, so that cases on two threads overlap."""
+    time.sleep(0.02)
+    if warns(case):
+        warn(message_of(case.speed))
+    time.sleep(0.02)
+    return fake_evaluate(case)
+
+
+def test_a_threaded_dask_worker_keeps_each_cases_warnings(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    study = make_study()
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None, silence_logs=logging.ERROR) as cluster:
+        with warnings.catch_warnings(record=True) as shown:
+            warnings.simplefilter("always")
+            run = run_study(study, tmp_path, scheduler=cluster.scheduler_address,
+                            progress=False, evaluate=staggered_evaluate)
+    assert run.computed == len(SPEEDS) and run.failed == 0
+    speeds = {c.case_id: c.speed for c in study.cases}
+    records = CaseStore(tmp_path).read_all().values()
+    assert own_warnings({**r, "speed": speeds[r["case_id"]]} for r in records) == expected()
+    ours = sorted(str(w.message) for w in shown if issubclass(w.category, RailvizWarning))
+    assert ours == sorted(message_of(v) for v in WARNING_SPEEDS)  # each once
+
+
+def test_collectors_nest_and_warn_outside_one_is_a_python_warning():
+    with collecting() as outer:
+        warn("outer")
+        with collecting() as inner:
+            warn("inner\n   on two lines")
+            warn("inner   on two lines")  # the same, said again
+        warn("outer")
+    assert (outer, inner) == (["outer"], ["inner on two lines"])
+    with pytest.warns(RailvizWarning, match="outside") as caught:
+        warn("outside", stacklevel=1)
+    assert caught[0].filename == __file__  # the line that called warn
