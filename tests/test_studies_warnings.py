@@ -114,3 +114,43 @@ def test_collectors_nest_and_warn_outside_one_is_a_python_warning():
     with pytest.warns(RailvizWarning, match="outside") as caught:
         warn("outside", stacklevel=1)
     assert caught[0].filename == __file__  # the line that called warn
+
+
+def simple_warning_evaluate(case):
+    if warns(case):
+        warn(message_of(case.speed))
+    return fake_evaluate(case)
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_an_error_filter_fails_only_the_warning_cases(tmp_path, jobs):
+    study = make_study()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RailvizWarning)
+        run = run_study(study, tmp_path, n_jobs=jobs, progress=False,
+                        evaluate=simple_warning_evaluate)
+    assert run.computed == len(SPEEDS) and run.failed == len(WARNING_SPEEDS)
+    table = run.table.set_index("speed_m_s")
+    for v in SPEEDS:
+        if v in WARNING_SPEEDS:
+            assert table.loc[v, "status"] == "failed"
+            assert table.loc[v, "error"] == f"RailvizWarning: {message_of(v)}"
+            assert table.loc[v, "contact_force_N"] != table.loc[v, "contact_force_N"]  # NaN
+        else:
+            assert table.loc[v, "status"] == "ok" and table.loc[v, "error"] == ""
+    # the failures are recorded as any failing case's: a rerun keeps them unless asked
+    records = CaseStore(tmp_path).read_all()
+    failed = [r for r in records.values() if r["status"] == "failed"]
+    assert len(failed) == len(WARNING_SPEEDS) and all(r["outputs"] == {} for r in failed)
+    assert run_study(study, tmp_path, n_jobs=1, progress=False,
+                     evaluate=simple_warning_evaluate).computed == 0
+
+
+def test_an_error_filter_for_one_message_fails_only_its_case():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RailvizWarning)  # the others are not shown
+        warnings.filterwarnings("error", message=message_of(25.0), category=RailvizWarning)
+        table = run_cases(make_study().cases, n_jobs=1, evaluate=simple_warning_evaluate)
+    failed = table[table["status"] == "failed"]
+    assert failed["speed_m_s"].tolist() == [25.0]
+    assert failed["error"].tolist() == [f"RailvizWarning: {message_of(25.0)}"]

@@ -528,20 +528,33 @@ class _CaseWarnings:
 
     They are raised in this process, under the user's warning filters, as a
     :class:`RailvizWarning` without a source line (the registry is this run's own: a later run
-    shows them again).
+    shows them again). A warning those filters make an error (``simplefilter("error",
+    RailvizWarning)``) fails the case that raised it, as any error of a case does, and the
+    run goes on; this is decided here, where the user's filters are, for every backend alike.
     """
 
     def __init__(self):
         self.shown: set[str] = set()
+        self.errors: dict[str, str] = {}  # message -> the error text of the cases it fails
         self._registry: dict = {}
 
-    def show(self, record) -> None:
-        for message in record.get("warnings", ()) if isinstance(record, dict) else ():
-            if message not in self.shown:
-                self.shown.add(message)
-                # no source file: Python shows one line, not a line of railviz's code
-                warnings.warn_explicit(message, RailvizWarning, "railviz study", 0,
-                                       module="railviz.studies", registry=self._registry)
+    def check(self, record):
+        """Show ``record``'s new warnings; the record, made a failed one by an error warning."""
+        if not isinstance(record, dict):  # on_record refuses it
+            return record
+        for message in record.get("warnings", ()):
+            if message not in self.shown and message not in self.errors:
+                try:
+                    # no source file: Python shows one line, not a line of railviz's code
+                    warnings.warn_explicit(message, RailvizWarning, "railviz study", 0,
+                                           module="railviz.studies", registry=self._registry)
+                    self.shown.add(message)
+                except Warning as exc:  # the filters made it (or another class) an error
+                    self.errors[message] = f"{type(exc).__name__}: {exc}"
+            if message in self.errors and record.get("status") == "ok":
+                record = {k: v for k, v in record.items() if k != "report"}
+                record.update(status="failed", error=self.errors[message], outputs={})
+        return record
 
 
 def _execute(todo, evaluate, backend, on_record, progress):
@@ -550,9 +563,9 @@ def _execute(todo, evaluate, backend, on_record, progress):
     case_warnings = _CaseWarnings()
     try:
         for record in gen:
+            record = case_warnings.check(record)
             on_record(record)
             progress.update(record)
-            case_warnings.show(record)
     except KeyboardInterrupt:
         backend.cancel()
         return True
