@@ -1,7 +1,10 @@
 """``railviz sensitivity STUDY_DIR --out DIR``."""
 
 import argparse
+import dataclasses
+import os
 import shutil
+import stat
 
 import pandas as pd
 import pytest
@@ -128,6 +131,51 @@ def test_cli_table_without_study_columns_exit_2(tmp_path, capsys):
     (d / "results.csv").write_text("case_id,status\na,ok\n")
     assert _run(["sensitivity", str(d), "--out", str(tmp_path / "x"), "--no-progress"]) == 2
     assert "lacks the column" in capsys.readouterr().err
+
+
+class _Interrupted:
+    """A table cell whose writing is interrupted, as Ctrl-C would interrupt it."""
+
+    def __str__(self):
+        raise KeyboardInterrupt
+
+    __repr__ = __str__
+
+
+def _files(folder):
+    return {p.name: (p.read_bytes(), stat.S_IMODE(p.stat().st_mode))
+            for p in folder.iterdir() if p.is_file()}
+
+
+def test_cli_tables_are_written_whole_or_not_at_all_and_readable(study_dir, tmp_path,
+                                                                  monkeypatch):
+    argv = ["--no-ann", "--bootstrap", "10", "--no-plots", "--no-progress"]
+    mask = os.umask(0o022)  # the usual umask: files readable by all, as open() makes them
+    try:
+        out = tmp_path / "o"
+        assert _run(["sensitivity", str(study_dir), "--out", str(out), *argv]) == 0
+        first = _files(out)
+        assert "sobol_groups.csv" in first and "sobol_factorial.csv" in first
+        assert {mode for _, mode in first.values()} == {0o644}, first.keys()
+
+        real = _cli.group_sobol
+
+        def interrupted_in_writing(*args, **kwargs):  # the groups' table, halfway through
+            result = real(*args, **kwargs)
+            table = result.indices.astype(object)
+            table.iloc[len(table) // 2, 0] = _Interrupted()
+            return dataclasses.replace(result, indices=table)
+
+        monkeypatch.setattr(_cli, "group_sobol", interrupted_in_writing)
+        for folder in (out, tmp_path / "fresh"):  # a rerun over the tables, and a first run
+            with pytest.raises(KeyboardInterrupt):
+                _run(["sensitivity", str(study_dir), "--out", str(folder), *argv])
+        assert _files(out) == first  # the previous tables, every byte, and nothing else
+        fresh = _files(tmp_path / "fresh")  # the tables before, whole; none of the groups'
+        assert set(fresh) == {"sobol_factorial.csv", "sobol_factorial_summary.csv"}
+        assert all(fresh[name] == first[name] for name in fresh)
+    finally:
+        os.umask(mask)
 
 
 # --------------------------------------------------------------------------------------------

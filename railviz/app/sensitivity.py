@@ -35,6 +35,7 @@ import pandas as pd
 import panel as pn
 import param
 
+from railviz._files import atomic_write_text
 from railviz.app.widgets import button, param_row
 
 log = logging.getLogger("railviz.app")
@@ -367,7 +368,7 @@ class SensitivityView(pn.viewable.Viewer):
             # The same tidy form as the shipped tables, read back by the same function.
             with tempfile.TemporaryDirectory() as folder:
                 path = Path(folder) / "rerun.csv"
-                pd.concat(parts, ignore_index=True, sort=False).to_csv(path, index=False)
+                atomic_write_text(path, pd.concat(parts, ignore_index=True, sort=False).to_csv(index=False))
                 tables = sens.load_precomputed(path)
             source = (f"Rerun on {study.name} ({settings['networks']} networks per output, "
                       f"{time.perf_counter() - start:.0f} s); not written to the package data.")

@@ -35,6 +35,7 @@ import warnings
 from pathlib import Path
 
 from railviz import _argtypes as argtypes
+from railviz._files import atomic_write_text
 from railviz.studies import load_results
 
 from . import report
@@ -235,15 +236,25 @@ def _ann(args, table, outputs, progress, notes: list):
     return ann
 
 
+def _write_csv(out: Path, name: str, frame) -> None:
+    """``out/NAME.csv``, written whole or not at all and readable (0644 under umask 022).
+
+    The table goes to a temporary file beside it that is moved into place when complete
+    (:func:`railviz._files.atomic_write_text`): a run interrupted while writing leaves the
+    previous file or none, never half of one.
+    """
+    atomic_write_text(out / f"{name}.csv", frame.to_csv(index=False))
+
+
 def _write_ann_tables(out: Path, ann) -> None:
     for name, frame in (("ann_contributions", ann.contributions), ("ann_factors", ann.factors),
                         ("ann_groups", ann.groups), ("ann_summary", ann.summary),
                         ("ann_networks", ann.networks)):
-        frame.to_csv(out / f"{name}.csv", index=False)
+        _write_csv(out, name, frame)
     if ann.calibration is not None:
-        ann.calibration.summary.to_csv(out / "calibration.csv", index=False)
-        ann.calibration.factors.to_csv(out / "calibration_factors.csv", index=False)
-        ann.calibration.null_floor.to_csv(out / "null_floor.csv", index=False)
+        _write_csv(out, "calibration", ann.calibration.summary)
+        _write_csv(out, "calibration_factors", ann.calibration.factors)
+        _write_csv(out, "null_floor", ann.calibration.null_floor)
 
 
 def _simulator(args, out: Path, outputs, progress):
@@ -294,26 +305,26 @@ def _run(args) -> int:
         _write_ann_tables(out, ann)
     if not args.no_factorial:
         factorial = factorial_sobol(table, outputs=outputs, n_bootstrap=args.bootstrap, seed=args.seed)
-        factorial.indices.to_csv(out / "sobol_factorial.csv", index=False)
-        factorial.summary.to_csv(out / "sobol_factorial_summary.csv", index=False)
+        _write_csv(out, "sobol_factorial", factorial.indices)
+        _write_csv(out, "sobol_factorial_summary", factorial.summary)
         groups = group_sobol(table, outputs=outputs, n_bootstrap=args.bootstrap, seed=args.seed)
-        groups.indices.to_csv(out / "sobol_groups.csv", index=False)
+        _write_csv(out, "sobol_groups", groups.indices)
     if args.simulator_sobol:
         simulator, every_output = _simulator(args, out, outputs, progress)
     if simulator is not None:
-        simulator.indices.to_csv(out / "sobol_simulator.csv", index=False)
-        simulator.summary.to_csv(out / "sobol_simulator_summary.csv", index=False)
-        simulator.samples.to_csv(out / "sobol_simulator_samples.csv", index=False)
+        _write_csv(out, "sobol_simulator", simulator.indices)
+        _write_csv(out, "sobol_simulator_summary", simulator.summary)
+        _write_csv(out, "sobol_simulator_samples", simulator.samples)
     if ann is not None and not ann.contributions.empty:
         for name, res in (("factorial", factorial), ("simulator", simulator)):
             if res is None:
                 continue
             cmp_ = report.compare(ann, res)
-            cmp_.to_csv(out / f"comparison_{name}.csv", index=False)
-            report.ranking_agreement(cmp_).to_csv(out / f"agreement_{name}.csv", index=False)
+            _write_csv(out, f"comparison_{name}", cmp_)
+            _write_csv(out, f"agreement_{name}", report.ranking_agreement(cmp_))
         if groups is not None:
-            report.compare_groups(ann, groups).to_csv(out / "comparison_groups.csv", index=False)
-        report.paper_comparison(ann, factorial).to_csv(out / "paper_comparison.csv", index=False)
+            _write_csv(out, "comparison_groups", report.compare_groups(ann, groups))
+        _write_csv(out, "paper_comparison", report.paper_comparison(ann, factorial))
     name = study_dir.name if study_dir is not None else "simulator Sobol indices"
     report.write_report(out / "report.md", ann, factorial, simulator, groups=groups,
                         title=f"railviz sensitivity report: {name}")
