@@ -165,6 +165,30 @@ def test_paper_input_bounds():
     assert_allclose(dict(zip(t["names"], t["bounds"]))["speed_m_s"], [15.0, 40.0])
 
 
+def test_paper_input_bounds_are_the_tables_values_in_si_units():
+    # Tables 3-4 by hand: C62A / ETR500 masses Mc + 2 Mt + 4 Mw and Ks2; rigid / elastic
+    # fasteners Kp, Cp (the elastic damping read as 120e3 N s/m); sand / clay Kf, Cf;
+    # speeds 54 and 144 km/h divided by 3.6; the irregularity codes SNCF 1, FRA 2.
+    expected = {
+        "speed_m_s": ([54.0 / 3.6, 144.0 / 3.6], "m/s", "linear"),
+        "rail_pad_damping_N_s_m": ([100e3, 120e3], "N s/m", "log"),
+        "rail_pad_stiffness_N_m": ([100.42e6, 1000e6], "N/m", "log"),
+        "vehicle_mass_kg": ([29670 + 2 * 6250 + 4 * 1580, 77000 + 2 * 1100 + 4 * 1200], "kg",
+                            "linear"),
+        "secondary_stiffness_N_m": ([0.7222e6, 5.32e6], "N/m", "log"),
+        "subgrade_stiffness_N_m": ([76.85e6, 230e6], "N/m", "linear"),
+        "subgrade_damping_N_s_m": ([48.52e3, 64.6e3], "N s/m", "linear"),
+        "irregularity_code": ([1.0, 2.0], "-", "switch"),
+    }
+    p = paper_input_bounds()
+    assert p["names"] == list(expected) and p["num_vars"] == 8
+    for name, bounds, unit, scale in zip(p["names"], p["bounds"], p["units"], p["scales"]):
+        assert_allclose(bounds, expected[name][0], rtol=1e-12, err_msg=name)
+        assert (unit, scale) == expected[name][1:], name
+    assert p["bounds"][0] == [15.0, 40.0]  # exactly: the factorial's speeds to the bit
+    assert p["source"] == "paper Tables 3-4, speeds 54-144 km/h"
+
+
 # --------------------------------------------------------------------------------------------
 # Factorial
 # --------------------------------------------------------------------------------------------

@@ -70,7 +70,6 @@ import pandas as pd
 from SALib.sample import sobol as sobol_sample
 from tqdm.auto import tqdm
 
-from railviz import presets
 from railviz._validation import RailvizWarning, check_integer
 
 from ._vocabulary import (
@@ -78,8 +77,11 @@ from ._vocabulary import (
     GROUPS,
     INPUT_SYMBOLS,
     INPUTS,
+    INPUT_UNITS,
     INPUTS_OF_FACTOR,
     OUTPUTS,
+    PAPER_LEVELS,
+    paper_input_ranges,
     prepare_table,
 )
 
@@ -165,31 +167,20 @@ def paper_input_bounds(*, log_scale: Sequence[str] | None = None) -> dict:
 
     Notes
     -----
-    Values come from railviz's presets of those tables (:mod:`railviz.presets`), so they follow
-    the presets' reading of the tables: in particular Table 4's elastic-fastener damping
-    (printed 12 000e3 N s/m) is read as 120e3 N s/m.
+    Values are the spans of the paper's factorial as railviz builds it
+    (:func:`~railviz.sensitivity.paper_input_ranges`, from the cases of
+    :func:`railviz.studies.paper_factorial`: the presets of those tables, the spectra's codes,
+    the speeds converted by :mod:`railviz.units`), so they follow the presets' reading of the
+    tables: in particular Table 4's elastic-fastener damping (printed 12 000e3 N s/m) is read
+    as 120e3 N s/m. The units are the study table's (:mod:`railviz.studies.schema`).
     """
-    vehicles = [presets.vehicle(n) for n in ("C62A", "ETR500")]
-    tracks = [presets.track(f"uic60-{f}-{g}") for f in ("rigid", "elastic")
-              for g in ("sand", "clay")]
-
-    def span(values):
-        values = [float(v) for v in values]
-        return (min(values), max(values))
-
-    bounds = {
-        "speed_m_s": (54.0 / 3.6, 144.0 / 3.6),
-        "rail_pad_damping_N_s_m": span(t.rail_pad_damping for t in tracks),
-        "rail_pad_stiffness_N_m": span(t.rail_pad_stiffness for t in tracks),
-        "vehicle_mass_kg": span(v.total_mass for v in vehicles),
-        "secondary_stiffness_N_m": span(v.secondary_stiffness for v in vehicles),
-        "subgrade_stiffness_N_m": span(t.subgrade_stiffness for t in tracks),
-        "subgrade_damping_N_s_m": span(t.subgrade_damping for t in tracks),
-        "irregularity_code": (1.0, 2.0),
-    }
+    # the factorial's levels, read from its cases (presets, spectrum codes, km/h -> m/s)
+    bounds = {name: (float(lo), float(hi)) for name, (lo, hi) in paper_input_ranges().items()}
     if log_scale is None:
         log_scale = ("rail_pad_damping_N_s_m", "rail_pad_stiffness_N_m", "secondary_stiffness_N_m")
-    return _problem(bounds, log_scale, source="paper Tables 3-4, speeds 54-144 km/h")
+    speeds = [float(v) for v in PAPER_LEVELS["speed_kmh"]]
+    return _problem(bounds, log_scale,
+                    source=f"paper Tables 3-4, speeds {min(speeds):g}-{max(speeds):g} km/h")
 
 
 def input_bounds_from_table(table: pd.DataFrame, *, log_scale: Sequence[str] | None = None) -> dict:
@@ -204,13 +195,6 @@ def input_bounds_from_table(table: pd.DataFrame, *, log_scale: Sequence[str] | N
         log_scale = tuple(c for c, (lo, hi) in bounds.items()
                           if c != "irregularity_code" and lo > 0 and hi / lo >= 5.0)
     return _problem(bounds, log_scale, source="study table")
-
-
-_UNITS = {
-    "speed_m_s": "m/s", "rail_pad_damping_N_s_m": "N s/m", "rail_pad_stiffness_N_m": "N/m",
-    "vehicle_mass_kg": "kg", "secondary_stiffness_N_m": "N/m", "subgrade_stiffness_N_m": "N/m",
-    "subgrade_damping_N_s_m": "N s/m", "irregularity_code": "-",
-}
 
 
 def _problem(bounds: Mapping[str, tuple[float, float]], log_scale, source: str) -> dict:
@@ -234,7 +218,7 @@ def _problem(bounds: Mapping[str, tuple[float, float]], log_scale, source: str) 
         "names": names,
         "bounds": [[float(lo), float(hi)] for lo, hi in bounds.values()],
         "scales": scales,
-        "units": [_UNITS.get(n, "-") for n in names],
+        "units": [INPUT_UNITS.get(n, "-") for n in names],
         "source": source,
     }
 
