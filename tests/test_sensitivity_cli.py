@@ -3,6 +3,7 @@
 import argparse
 import dataclasses
 import os
+import re
 import shutil
 import stat
 
@@ -259,7 +260,31 @@ def test_cli_help_gives_the_estimator_and_its_default(capsys):
         cli.main(["sensitivity", "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert "--estimator {ratio,janon,martinez,saltelli}" in text
-    assert "'ratio' (default" in text and "--seed S" in text and "default: 0" in text
+    assert "(default: ratio)" in text and "--seed S" in text and "default: 0" in text
+
+
+def test_cli_help_states_each_default_once_as_the_parser_has_it(monkeypatch):
+    # other defaults than today's: a help text that repeats a default by hand shows the old one
+    monkeypatch.setattr(_cli, "_DEFAULT_ITERATIONS", (123, 456), raising=False)
+    monkeypatch.setattr(_cli, "_DEFAULT_OUTPUTS", ("absolute",), raising=False)
+    parser = cli.build_parser()
+    command = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    sens = command.choices["sensitivity"]
+    formatter = sens._get_formatter()
+    checked = set()
+    for action in sens._actions:
+        if action.dest in ("networks", "seed", "bootstrap", "jobs"):
+            action.default = 7
+        default = action.default
+        if (not action.option_strings or default in (None, False, argparse.SUPPRESS)):
+            continue
+        shown = " ".join(map(str, default)) if isinstance(default, (list, tuple)) else str(default)
+        text = " ".join(formatter._expand_help(action).split())
+        assert text.count("default") == 1, (action.dest, text)
+        assert re.search(rf"(\(|; )default: {re.escape(shown)}[;)]", text), (action.dest, text)
+        checked.add(action.dest)
+    assert {"outputs", "iterations", "networks", "seed", "bootstrap", "reading",
+            "estimator"} <= checked
 
 
 @pytest.mark.parametrize("argv, message", [

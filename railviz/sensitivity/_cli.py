@@ -59,6 +59,10 @@ __all__ = ["register", "run", "MAX_BOOTSTRAP"]
 MAX_BOOTSTRAP = 100_000
 _OUTPUT_CHOICES = (*OUTPUT_SETS, *dict.fromkeys((*DYNAMIC_OUTPUTS, *ABSOLUTE_OUTPUTS, "dynamic_factor")))
 
+#: Default outputs and training-epoch range of the command (the help text reads them here).
+_DEFAULT_OUTPUTS = ("dynamic",)
+_DEFAULT_ITERATIONS = (100_000, 200_000)
+
 _positive_int = argtypes.positive_int
 _nonnegative_int = argtypes.nonnegative_int
 
@@ -81,29 +85,30 @@ def register(subparsers) -> None:
                         "--no-ann --no-factorial")
     p.add_argument("--out", required=True, metavar="DIR", type=argtypes.out_path,
                    help="folder for the tables, report and plots")
-    p.add_argument("--outputs", nargs="+", default=["dynamic"], metavar="OUTPUT",
+    p.add_argument("--outputs", nargs="+", default=list(_DEFAULT_OUTPUTS), metavar="OUTPUT",
                    choices=_OUTPUT_CHOICES,
-                   help="outputs to analyse: 'dynamic' (default: the maxima without the static "
-                        "and profile parts), 'absolute' (the paper's six maxima) or column names")
+                   help="outputs to analyse: 'dynamic' (the maxima without the static and "
+                        "profile parts), 'absolute' (the paper's six maxima) or column names "
+                        f"(default: {' '.join(_DEFAULT_OUTPUTS)})")
     p.add_argument("--networks", type=_positive_int, default=60, metavar="N",
-                   help=f"networks per output (at most {MAX_NETWORKS})")
-    p.add_argument("--iterations", type=_nonnegative_int, nargs=2, default=(100_000, 200_000),
+                   help=f"networks per output (default: %(default)s; at most {MAX_NETWORKS})")
+    p.add_argument("--iterations", type=_nonnegative_int, nargs=2, default=_DEFAULT_ITERATIONS,
                    metavar=("MIN", "MAX"),
-                   help=f"range of training epochs (default: 100000 200000; at most "
-                        f"{MAX_ITERATIONS})")
+                   help=f"range of training epochs (default: "
+                        f"{' '.join(map(str, _DEFAULT_ITERATIONS))}; at most {MAX_ITERATIONS})")
     p.add_argument("--reading", choices=("acceptable", "two-sided"), default="acceptable",
-                   help="reading of Table 6: 'acceptable' (default: RMS errors below 0.10/0.12, "
+                   help="reading of Table 6: 'acceptable' (RMS errors below 0.10/0.12, "
                         "correlations above 0.5) or the literal 'two-sided' ranges")
     p.add_argument("--seed", type=_nonnegative_int, default=0, metavar="S",
                    help="seed of every random draw (networks, splits, bootstrap, Sobol design; "
-                        "default: 0)")
+                        "default: %(default)s)")
     p.add_argument("--output-unit", choices=("linear", "sigmoid"), default="linear",
                    help="output unit of the networks")
     p.add_argument("--threads", type=_positive_int, default=None, metavar="N",
                    help="training threads (default: all available cores)")
     p.add_argument("--bootstrap", type=_nonnegative_int, default=1000, metavar="N",
-                   help=f"bootstrap replicates of the factorial Sobol indices (at most "
-                        f"{MAX_BOOTSTRAP})")
+                   help=f"bootstrap replicates of the factorial Sobol indices (default: "
+                        f"%(default)s; at most {MAX_BOOTSTRAP})")
     sim = p.add_argument_group("Sobol indices on the simulator")
     source = sim.add_mutually_exclusive_group()
     source.add_argument("--simulator-sobol", type=_nonnegative_int, default=0, metavar="N_BASE",
@@ -116,9 +121,9 @@ def register(subparsers) -> None:
                              "simulator-Sobol folder instead (nothing runs, nothing is written "
                              "into FOLDER)")
     sim.add_argument("--estimator", choices=SOBOL_ESTIMATORS, default="ratio",
-                     help="estimators of the simulator's Sobol indices: 'ratio' (default: "
-                          "exact for an input that does nothing or everything), 'janon', "
-                          "'martinez' or SALib's 'saltelli'")
+                     help="estimators of the simulator's Sobol indices: 'ratio' (exact for an "
+                          "input that does nothing or everything), 'janon', 'martinez' or "
+                          "SALib's 'saltelli'")
     sim.add_argument("--jobs", type=argtypes.jobs, default=-1, metavar="N",
                      help="local worker processes for --simulator-sobol (-1: all cores, 1: this "
                           "process)")

@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 
 from railviz import _argtypes as argtypes
-from railviz.studies.design import Study, paper_factorial
+from railviz.studies.design import PAPER_FRA_CLASS, PAPER_N_MODES, Study, paper_factorial
 from railviz.studies.folder import FolderBusyError, load_results, study_status
 from railviz.studies.runner import StudyInterrupted, run_study
 from railviz.studies.store import CaseStore
@@ -75,9 +75,9 @@ def register(subparsers) -> None:
     _add_running(p)
     p.add_argument("--dt", type=argtypes.positive_float, default=1e-4, help="time step [s]")
     p.add_argument("--modes", type=argtypes.modes, default=None, metavar="K", dest="modes",
-                   help="rail modes (default: 150 = 3 l/l_s, the paper's section)")
+                   help=f"rail modes (default: {PAPER_N_MODES} = 3 l/l_s, the paper's section)")
     p.add_argument("--n-modes", type=argtypes.modes, dest="modes", help=argparse.SUPPRESS)
-    p.add_argument("--fra-class", type=int, choices=range(1, 7), default=5, metavar="C",
+    p.add_argument("--fra-class", type=int, choices=range(1, 7), default=PAPER_FRA_CLASS, metavar="C",
                    help="FRA class of the 'ordinary speed' spectrum")
     p.set_defaults(func=_cmd_paper)
 
