@@ -50,14 +50,13 @@ Beyond the paper (the choices are in ``docs/sensitivity.md``)
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 
-from railviz._validation import RailvizWarning
+from railviz._warnings import warn
 
 from ._ensemble import (
     DEFAULT_METHOD,
@@ -192,8 +191,8 @@ def _normalised_inputs(df: pd.DataFrame, inputs: Sequence[str]) -> tuple[np.ndar
     varying = np.ptp(X_raw, axis=0) > 0.0
     if not varying.all():
         dropped = [c for c, v in zip(inputs, varying) if not v]
-        warnings.warn(f"inputs constant over the study are left out of the networks: {dropped}",
-                      RailvizWarning, stacklevel=3)
+        warn(f"inputs constant over the study are left out of the networks: {dropped}",
+             stacklevel=3)
     used = [c for c, v in zip(inputs, varying) if v]
     if not used:
         raise ValueError("no input varies over the study table")

@@ -70,7 +70,8 @@ import pandas as pd
 from SALib.sample import sobol as sobol_sample
 from tqdm.auto import tqdm
 
-from railviz._validation import RailvizWarning, check_integer
+from railviz._validation import check_integer
+from railviz._warnings import warn
 
 from ._vocabulary import (
     FACTORS,
@@ -519,10 +520,9 @@ def _factorial(table, factors, groups, outputs, n_bootstrap, seed, conf_level, *
         key = np.ravel_multi_index(codes.T, n_levels)
         cells, inv, counts = np.unique(key, return_inverse=True, return_counts=True)
         if cells.size < n_full:
-            warnings.warn(
+            warn(
                 f"{out}: the table has {cells.size} of the {n_full} cells of the full factorial; "
                 "indices describe the cells present",
-                RailvizWarning,
                 stacklevel=3,
             )
         cell_mean = np.bincount(inv, weights=y) / counts
