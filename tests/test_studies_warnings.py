@@ -4,16 +4,19 @@ The stand-in simulation warns for some cases only, each with a message naming it
 a record holding another case's message, or missing its own, is seen at once.
 """
 
+import ast
 import logging
 import sys
 import threading
 import time
 import warnings
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import cloudpickle
 import pytest
 
+import railviz
 from railviz._validation import RailvizWarning
 from railviz._warnings import collecting, warn
 from railviz.irregularity import RandomProfile
@@ -87,9 +90,10 @@ def staggered_evaluate(case):
 
 
 def test_a_threaded_dask_worker_keeps_each_cases_warnings(tmp_path):
-    distributed = pytest.importorskip("distributed")
+    from dask.distributed import LocalCluster  # seconds to import: only for this test
+
     study = make_study()
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
                                   dashboard_address=None, silence_logs=logging.ERROR) as cluster:
         with warnings.catch_warnings(record=True) as shown:
             warnings.simplefilter("always")
@@ -154,3 +158,18 @@ def test_an_error_filter_for_one_message_fails_only_its_case():
     failed = table[table["status"] == "failed"]
     assert failed["speed_m_s"].tolist() == [25.0]
     assert failed["error"].tolist() == [f"RailvizWarning: {message_of(25.0)}"]
+
+
+def test_railviz_warns_only_through_its_own_function():
+    # a warnings.warn of railviz's own would bypass the case's collector
+    package = Path(railviz.__file__).parent
+    direct = []
+    for path in sorted(package.rglob("*.py")):
+        if path.name == "_warnings.py" and path.parent == package:
+            continue
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if (isinstance(node, ast.Attribute) and node.attr in ("warn", "warn_explicit")
+                    and isinstance(node.value, ast.Name) and node.value.id == "warnings"):
+                direct.append((path.relative_to(package).as_posix(), node.attr))
+    # only the runner, which shows the warnings that records bring back
+    assert direct == [("studies/runner.py", "warn_explicit")]
