@@ -279,6 +279,9 @@ def test_run_cases_refuses_to_drop_lost_tasks():
 
 def test_lost_dask_worker_keeps_the_others(tmp_path):
     study = make_study(6)
+    # distributed's defaults first: leaving a config.set that made the "distributed" key
+    # removes the whole key, and with it the defaults of every later cluster in this process
+    import dask.distributed  # noqa: F401
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
         run = run_study(study, tmp_path, n_jobs=2, local_cluster=True, progress=False,
                         evaluate=KillWorker(15.0))
