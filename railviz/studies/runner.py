@@ -23,6 +23,10 @@ by the simulation) becomes a ``"failed"`` record with its error message and the 
 A lost worker or a broken pool is not a case failure: those tasks are left unrecorded, the run
 reports them as "lost", and a rerun computes them.
 
+What railviz warns about in a case is kept in its record, collected per thread (cases side by
+side in threads of one process keep theirs apart, see :mod:`railviz._warnings`), and shown
+once per run in this process; a warning the user's filters make an error fails that case only.
+
 Ctrl-C (SIGINT) and SIGTERM stop the run cleanly within about a second: running tasks are
 cancelled, loky workers killed or the LocalCluster closed, everything finished is already on
 disk, ``results.csv`` is written for the finished part, ``meta.json`` says ``interrupted``,
