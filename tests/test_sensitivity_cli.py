@@ -1,7 +1,11 @@
 """``railviz sensitivity STUDY_DIR --out DIR``."""
 
 import argparse
+import dataclasses
+import os
+import re
 import shutil
+import stat
 
 import pandas as pd
 import pytest
@@ -130,6 +134,51 @@ def test_cli_table_without_study_columns_exit_2(tmp_path, capsys):
     assert "lacks the column" in capsys.readouterr().err
 
 
+class _Interrupted:
+    """A table cell whose writing is interrupted, as Ctrl-C would interrupt it."""
+
+    def __str__(self):
+        raise KeyboardInterrupt
+
+    __repr__ = __str__
+
+
+def _files(folder):
+    return {p.name: (p.read_bytes(), stat.S_IMODE(p.stat().st_mode))
+            for p in folder.iterdir() if p.is_file()}
+
+
+def test_cli_tables_are_written_whole_or_not_at_all_and_readable(study_dir, tmp_path,
+                                                                  monkeypatch):
+    argv = ["--no-ann", "--bootstrap", "10", "--no-plots", "--no-progress"]
+    mask = os.umask(0o022)  # the usual umask: files readable by all, as open() makes them
+    try:
+        out = tmp_path / "o"
+        assert _run(["sensitivity", str(study_dir), "--out", str(out), *argv]) == 0
+        first = _files(out)
+        assert "sobol_groups.csv" in first and "sobol_factorial.csv" in first
+        assert {mode for _, mode in first.values()} == {0o644}, first.keys()
+
+        real = _cli.group_sobol
+
+        def interrupted_in_writing(*args, **kwargs):  # the groups' table, halfway through
+            result = real(*args, **kwargs)
+            table = result.indices.astype(object)
+            table.iloc[len(table) // 2, 0] = _Interrupted()
+            return dataclasses.replace(result, indices=table)
+
+        monkeypatch.setattr(_cli, "group_sobol", interrupted_in_writing)
+        for folder in (out, tmp_path / "fresh"):  # a rerun over the tables, and a first run
+            with pytest.raises(KeyboardInterrupt):
+                _run(["sensitivity", str(study_dir), "--out", str(folder), *argv])
+        assert _files(out) == first  # the previous tables, every byte, and nothing else
+        fresh = _files(tmp_path / "fresh")  # the tables before, whole; none of the groups'
+        assert set(fresh) == {"sobol_factorial.csv", "sobol_factorial_summary.csv"}
+        assert all(fresh[name] == first[name] for name in fresh)
+    finally:
+        os.umask(mask)
+
+
 # --------------------------------------------------------------------------------------------
 # Sobol indices on the simulator from the command line: --simulator-sobol-from, --estimator
 # --------------------------------------------------------------------------------------------
@@ -211,7 +260,31 @@ def test_cli_help_gives_the_estimator_and_its_default(capsys):
         cli.main(["sensitivity", "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert "--estimator {ratio,janon,martinez,saltelli}" in text
-    assert "'ratio' (default" in text and "--seed S" in text and "default: 0" in text
+    assert "(default: ratio)" in text and "--seed S" in text and "default: 0" in text
+
+
+def test_cli_help_states_each_default_once_as_the_parser_has_it(monkeypatch):
+    # other defaults than today's: a help text that repeats a default by hand shows the old one
+    monkeypatch.setattr(_cli, "_DEFAULT_ITERATIONS", (123, 456), raising=False)
+    monkeypatch.setattr(_cli, "_DEFAULT_OUTPUTS", ("absolute",), raising=False)
+    parser = cli.build_parser()
+    command = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    sens = command.choices["sensitivity"]
+    formatter = sens._get_formatter()
+    checked = set()
+    for action in sens._actions:
+        if action.dest in ("networks", "seed", "bootstrap", "jobs"):
+            action.default = 7
+        default = action.default
+        if (not action.option_strings or default in (None, False, argparse.SUPPRESS)):
+            continue
+        shown = " ".join(map(str, default)) if isinstance(default, (list, tuple)) else str(default)
+        text = " ".join(formatter._expand_help(action).split())
+        assert text.count("default") == 1, (action.dest, text)
+        assert re.search(rf"(\(|; )default: {re.escape(shown)}[;)]", text), (action.dest, text)
+        checked.add(action.dest)
+    assert {"outputs", "iterations", "networks", "seed", "bootstrap", "reading",
+            "estimator"} <= checked
 
 
 @pytest.mark.parametrize("argv, message", [

@@ -31,6 +31,7 @@ from railviz.studies import (
 )
 from railviz._files import atomic_write_text
 from railviz._validation import RailvizWarning
+from railviz._warnings import warn
 from railviz.studies.store import CaseStore
 
 # worker processes (loky, Dask) get this module's functions by value, not by import
@@ -278,6 +279,9 @@ def test_run_cases_refuses_to_drop_lost_tasks():
 
 def test_lost_dask_worker_keeps_the_others(tmp_path):
     study = make_study(6)
+    # distributed's defaults first: leaving a config.set that made the "distributed" key
+    # removes the whole key, and with it the defaults of every later cluster in this process
+    import dask.distributed  # noqa: F401
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
         run = run_study(study, tmp_path, n_jobs=2, local_cluster=True, progress=False,
                         evaluate=KillWorker(15.0))
@@ -291,9 +295,8 @@ def test_lost_dask_worker_keeps_the_others(tmp_path):
 
 def warning_evaluate(case):
     """The stand-in, warning twice per case the same way (as a simulation may)."""
-    for _ in range(2):
-        warnings.warn(f"a warning of every case\n  on two lines (speed > {4.0} m/s)",
-                      RailvizWarning, stacklevel=2)
+    for _ in range(2):  # railviz warns through its own function
+        warn(f"a warning of every case\n  on two lines (speed > {4.0} m/s)", stacklevel=2)
     warnings.warn("another library's warning", DeprecationWarning, stacklevel=2)
     return fake_evaluate(case)
 

@@ -35,6 +35,7 @@ import warnings
 from pathlib import Path
 
 from railviz import _argtypes as argtypes
+from railviz._files import atomic_write_text
 from railviz.studies import load_results
 
 from . import report
@@ -58,6 +59,10 @@ __all__ = ["register", "run", "MAX_BOOTSTRAP"]
 MAX_BOOTSTRAP = 100_000
 _OUTPUT_CHOICES = (*OUTPUT_SETS, *dict.fromkeys((*DYNAMIC_OUTPUTS, *ABSOLUTE_OUTPUTS, "dynamic_factor")))
 
+#: Default outputs and training-epoch range of the command (the help text reads them here).
+_DEFAULT_OUTPUTS = ("dynamic",)
+_DEFAULT_ITERATIONS = (100_000, 200_000)
+
 _positive_int = argtypes.positive_int
 _nonnegative_int = argtypes.nonnegative_int
 
@@ -80,29 +85,30 @@ def register(subparsers) -> None:
                         "--no-ann --no-factorial")
     p.add_argument("--out", required=True, metavar="DIR", type=argtypes.out_path,
                    help="folder for the tables, report and plots")
-    p.add_argument("--outputs", nargs="+", default=["dynamic"], metavar="OUTPUT",
+    p.add_argument("--outputs", nargs="+", default=list(_DEFAULT_OUTPUTS), metavar="OUTPUT",
                    choices=_OUTPUT_CHOICES,
-                   help="outputs to analyse: 'dynamic' (default: the maxima without the static "
-                        "and profile parts), 'absolute' (the paper's six maxima) or column names")
+                   help="outputs to analyse: 'dynamic' (the maxima without the static and "
+                        "profile parts), 'absolute' (the paper's six maxima) or column names "
+                        f"(default: {' '.join(_DEFAULT_OUTPUTS)})")
     p.add_argument("--networks", type=_positive_int, default=60, metavar="N",
-                   help=f"networks per output (at most {MAX_NETWORKS})")
-    p.add_argument("--iterations", type=_nonnegative_int, nargs=2, default=(100_000, 200_000),
+                   help=f"networks per output (default: %(default)s; at most {MAX_NETWORKS})")
+    p.add_argument("--iterations", type=_nonnegative_int, nargs=2, default=_DEFAULT_ITERATIONS,
                    metavar=("MIN", "MAX"),
-                   help=f"range of training epochs (default: 100000 200000; at most "
-                        f"{MAX_ITERATIONS})")
+                   help=f"range of training epochs (default: "
+                        f"{' '.join(map(str, _DEFAULT_ITERATIONS))}; at most {MAX_ITERATIONS})")
     p.add_argument("--reading", choices=("acceptable", "two-sided"), default="acceptable",
-                   help="reading of Table 6: 'acceptable' (default: RMS errors below 0.10/0.12, "
+                   help="reading of Table 6: 'acceptable' (RMS errors below 0.10/0.12, "
                         "correlations above 0.5) or the literal 'two-sided' ranges")
     p.add_argument("--seed", type=_nonnegative_int, default=0, metavar="S",
                    help="seed of every random draw (networks, splits, bootstrap, Sobol design; "
-                        "default: 0)")
+                        "default: %(default)s)")
     p.add_argument("--output-unit", choices=("linear", "sigmoid"), default="linear",
                    help="output unit of the networks")
     p.add_argument("--threads", type=_positive_int, default=None, metavar="N",
                    help="training threads (default: all available cores)")
     p.add_argument("--bootstrap", type=_nonnegative_int, default=1000, metavar="N",
-                   help=f"bootstrap replicates of the factorial Sobol indices (at most "
-                        f"{MAX_BOOTSTRAP})")
+                   help=f"bootstrap replicates of the factorial Sobol indices (default: "
+                        f"%(default)s; at most {MAX_BOOTSTRAP})")
     sim = p.add_argument_group("Sobol indices on the simulator")
     source = sim.add_mutually_exclusive_group()
     source.add_argument("--simulator-sobol", type=_nonnegative_int, default=0, metavar="N_BASE",
@@ -115,9 +121,9 @@ def register(subparsers) -> None:
                              "simulator-Sobol folder instead (nothing runs, nothing is written "
                              "into FOLDER)")
     sim.add_argument("--estimator", choices=SOBOL_ESTIMATORS, default="ratio",
-                     help="estimators of the simulator's Sobol indices: 'ratio' (default: "
-                          "exact for an input that does nothing or everything), 'janon', "
-                          "'martinez' or SALib's 'saltelli'")
+                     help="estimators of the simulator's Sobol indices: 'ratio' (exact for an "
+                          "input that does nothing or everything), 'janon', 'martinez' or "
+                          "SALib's 'saltelli'")
     sim.add_argument("--jobs", type=argtypes.jobs, default=-1, metavar="N",
                      help="local worker processes for --simulator-sobol (-1: all cores, 1: this "
                           "process)")
@@ -235,15 +241,25 @@ def _ann(args, table, outputs, progress, notes: list):
     return ann
 
 
+def _write_csv(out: Path, name: str, frame) -> None:
+    """``out/NAME.csv``, written whole or not at all and readable (0644 under umask 022).
+
+    The table goes to a temporary file beside it that is moved into place when complete
+    (:func:`railviz._files.atomic_write_text`): a run interrupted while writing leaves the
+    previous file or none, never half of one.
+    """
+    atomic_write_text(out / f"{name}.csv", frame.to_csv(index=False))
+
+
 def _write_ann_tables(out: Path, ann) -> None:
     for name, frame in (("ann_contributions", ann.contributions), ("ann_factors", ann.factors),
                         ("ann_groups", ann.groups), ("ann_summary", ann.summary),
                         ("ann_networks", ann.networks)):
-        frame.to_csv(out / f"{name}.csv", index=False)
+        _write_csv(out, name, frame)
     if ann.calibration is not None:
-        ann.calibration.summary.to_csv(out / "calibration.csv", index=False)
-        ann.calibration.factors.to_csv(out / "calibration_factors.csv", index=False)
-        ann.calibration.null_floor.to_csv(out / "null_floor.csv", index=False)
+        _write_csv(out, "calibration", ann.calibration.summary)
+        _write_csv(out, "calibration_factors", ann.calibration.factors)
+        _write_csv(out, "null_floor", ann.calibration.null_floor)
 
 
 def _simulator(args, out: Path, outputs, progress):
@@ -294,26 +310,26 @@ def _run(args) -> int:
         _write_ann_tables(out, ann)
     if not args.no_factorial:
         factorial = factorial_sobol(table, outputs=outputs, n_bootstrap=args.bootstrap, seed=args.seed)
-        factorial.indices.to_csv(out / "sobol_factorial.csv", index=False)
-        factorial.summary.to_csv(out / "sobol_factorial_summary.csv", index=False)
+        _write_csv(out, "sobol_factorial", factorial.indices)
+        _write_csv(out, "sobol_factorial_summary", factorial.summary)
         groups = group_sobol(table, outputs=outputs, n_bootstrap=args.bootstrap, seed=args.seed)
-        groups.indices.to_csv(out / "sobol_groups.csv", index=False)
+        _write_csv(out, "sobol_groups", groups.indices)
     if args.simulator_sobol:
         simulator, every_output = _simulator(args, out, outputs, progress)
     if simulator is not None:
-        simulator.indices.to_csv(out / "sobol_simulator.csv", index=False)
-        simulator.summary.to_csv(out / "sobol_simulator_summary.csv", index=False)
-        simulator.samples.to_csv(out / "sobol_simulator_samples.csv", index=False)
+        _write_csv(out, "sobol_simulator", simulator.indices)
+        _write_csv(out, "sobol_simulator_summary", simulator.summary)
+        _write_csv(out, "sobol_simulator_samples", simulator.samples)
     if ann is not None and not ann.contributions.empty:
         for name, res in (("factorial", factorial), ("simulator", simulator)):
             if res is None:
                 continue
             cmp_ = report.compare(ann, res)
-            cmp_.to_csv(out / f"comparison_{name}.csv", index=False)
-            report.ranking_agreement(cmp_).to_csv(out / f"agreement_{name}.csv", index=False)
+            _write_csv(out, f"comparison_{name}", cmp_)
+            _write_csv(out, f"agreement_{name}", report.ranking_agreement(cmp_))
         if groups is not None:
-            report.compare_groups(ann, groups).to_csv(out / "comparison_groups.csv", index=False)
-        report.paper_comparison(ann, factorial).to_csv(out / "paper_comparison.csv", index=False)
+            _write_csv(out, "comparison_groups", report.compare_groups(ann, groups))
+        _write_csv(out, "paper_comparison", report.paper_comparison(ann, factorial))
     name = study_dir.name if study_dir is not None else "simulator Sobol indices"
     report.write_report(out / "report.md", ann, factorial, simulator, groups=groups,
                         title=f"railviz sensitivity report: {name}")
