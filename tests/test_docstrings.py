@@ -28,11 +28,6 @@ from test_layers import layer_of, module_files
 
 #: Modules (and packages, by prefix) whose public functions and classes are checked.
 CHECKED = ("railviz.app", "railviz.solver.problem", "railviz.studies.store")
-#: Functions and methods of the checked modules still to be documented.
-PENDING = {"railviz.app.pool.set_pool", "railviz.app.worker.init", "railviz.app.worker.run_job",
-           "railviz.app.worker.peak_job", "railviz.app.worker.receptance_job",
-           *(f"railviz.app.pool.RunPool.{m}" for m in ("start", "cached", "submit", "cancel",
-                                                       "queue_position"))}
 
 
 def _documented(doc: str, sections) -> tuple[set[str] | None, str]:
@@ -114,16 +109,13 @@ def findings(module_name: str) -> list[str]:
         if name.startswith("_") or getattr(obj, "__module__", None) != module_name:
             continue
         where = f"{module_name}.{name}"
-        if where in PENDING:
-            continue
         if inspect.isfunction(obj):
             out += _function_findings(where, obj)
         elif inspect.isclass(obj):
             out += _class_findings(where, obj)
             for method_name, attr in vars(obj).items():
                 method = attr.__func__ if isinstance(attr, (staticmethod, classmethod)) else attr
-                if not method_name.startswith("_") and inspect.isfunction(method) \
-                        and f"{where}.{method_name}" not in PENDING:
+                if not method_name.startswith("_") and inspect.isfunction(method):
                     out += _function_findings(f"{where}.{method_name}", method)
     return out
 

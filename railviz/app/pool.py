@@ -183,7 +183,18 @@ class RunPool:
                 self._cache.popitem(last=False)
 
     def cached(self, settings: dict) -> RunOutcome | None:
-        """A finished run of exactly these settings, if the pool still has it."""
+        """A finished run of exactly these settings, if the pool still has it.
+
+        Parameters
+        ----------
+        settings : dict
+            The controls of a run, in display units.
+
+        Returns
+        -------
+        RunOutcome or None
+            The kept outcome, or None.
+        """
         with self._lock:
             outcome = self._cache.get(_key(settings))
             if outcome is not None:
@@ -195,9 +206,29 @@ class RunPool:
                function: Callable = worker.run_job, cancel_running: bool = True) -> str:
         """Queue a job; ``on_done(value)`` is called from a pool thread when it ends.
 
-        ``value`` is a :class:`RunOutcome` for runs (None if cancelled), the result of
-        ``function`` otherwise. Returns ``"cached"``, ``"refused"`` (``on_done`` has been called
-        with a RunOutcome saying why) or ``"queued"``.
+        Parameters
+        ----------
+        session : str
+            The dashboard session's id.
+        kind : str
+            The queue of that session: ``"run"``, ``"pin"``, ``"sweep"``, ``"receptance"`` or
+            ``"csv"``.
+        settings : dict
+            The controls of the job, in display units; checked against the budget first.
+        on_done : callable
+            Called once with the job's value: a :class:`RunOutcome` for runs (None if
+            cancelled or superseded), the result of ``function`` otherwise.
+        function : callable, optional
+            The worker function (:mod:`railviz.app.worker`), called as
+            ``function(slot, settings, budget)``.
+        cancel_running : bool, optional
+            Stop this queue's running job too, not only replace its waiting one.
+
+        Returns
+        -------
+        str
+            ``"cached"`` (``on_done`` was called with the kept outcome), ``"refused"``
+            (``on_done`` was called with a RunOutcome saying why) or ``"queued"``.
         """
         if function is worker.run_job:
             outcome = self.cached(settings)
@@ -225,7 +256,16 @@ class RunPool:
         return "queued"
 
     def cancel(self, session: str, kind: str | None = None) -> None:
-        """Drop the waiting jobs and stop the running ones of a session (of one kind, or all)."""
+        """Drop the waiting jobs and stop the running ones of a session (of one kind, or all).
+
+        Parameters
+        ----------
+        session : str
+            The dashboard session's id.
+        kind : str, optional
+            The queue of that session: ``"run"``, ``"pin"``, ``"sweep"``, ``"receptance"`` or
+            ``"csv"`` (None for :meth:`cancel`: every queue).
+        """
         with self._lock:
             keys = [k for k in set(self._waiting) | set(self._running)
                     if k[0] == session and (kind is None or k[1] == kind)]
@@ -237,7 +277,21 @@ class RunPool:
             job.on_done(None)
 
     def queue_position(self, session: str, kind: str = "run") -> int:
-        """How many jobs start before this session's waiting one (0: running or next)."""
+        """How many jobs start before this session's waiting one.
+
+        Parameters
+        ----------
+        session : str
+            The dashboard session's id.
+        kind : str, optional
+            The queue of that session: ``"run"``, ``"pin"``, ``"sweep"``, ``"receptance"`` or
+            ``"csv"``.
+
+        Returns
+        -------
+        int
+            Jobs ahead of it [-]; 0 if it is running or next (or there is none).
+        """
         with self._lock:
             job = self._waiting.get((session, kind))
             if job is None:
@@ -321,7 +375,13 @@ def get_pool() -> RunPool:
 
 
 def set_pool(pool: RunPool | None) -> None:
-    """Use ``pool`` as the server's pool (the command line does so with its options)."""
+    """Use ``pool`` as the server's pool (the command line does so with its options).
+
+    Parameters
+    ----------
+    pool : RunPool or None
+        The pool every session of this server shares; None: :func:`get_pool` makes one.
+    """
     global _POOL
     with _POOL_LOCK:
         _POOL = pool

@@ -31,7 +31,16 @@ _WARMED = False  # this process has run warm_up
 
 
 def init(cancel_flags, warm_up_barrier=None) -> None:
-    """Worker initializer: keep the shared cancel flags and the warm-up barrier."""
+    """Worker initializer: keep the shared cancel flags and the warm-up barrier.
+
+    Parameters
+    ----------
+    cancel_flags : multiprocessing.RawArray
+        One int8 flag per job slot; a run stops at its next progress callback once its
+        slot's flag is set.
+    warm_up_barrier : multiprocessing.Barrier, optional
+        One party per worker process (see :func:`warm_up_held`).
+    """
     global _CANCEL, _WARM_UP_BARRIER
     _CANCEL = cancel_flags
     _WARM_UP_BARRIER = warm_up_barrier
@@ -57,11 +66,26 @@ _FULL_SIZE = 3
 
 
 def run_job(slot: int | None, settings: dict, budget: RunBudget = DEFAULT_BUDGET) -> RunOutcome | None:
-    """Simulate ``settings`` (display units); None if the run was cancelled.
+    """Simulate ``settings`` (display units) for the dashboard.
 
-    Returns the compact outcome (key numbers and plot-ready curves, a few hundred kB): handing
-    the whole Result (8 MB) to the server took some 60 ms on a loaded machine, the compact form
-    about 1 ms. The Result stays in this process for :func:`csv_job`.
+    The outcome handed back is the compact one (key numbers and plot-ready curves, a few
+    hundred kB): handing the whole Result (8 MB) to the server took some 60 ms on a loaded
+    machine, the compact form about 1 ms. The Result stays in this process for :func:`csv_job`.
+
+    Parameters
+    ----------
+    slot : int or None
+        This job's cancel flag in the shared array (None: the run cannot be cancelled).
+    settings : dict
+        The controls of the run, in display units
+        (:meth:`~railviz.app.state.SimulationControls.settings`).
+    budget : RunBudget, optional
+        The server's limits on a run (its wall time [s] above all).
+
+    Returns
+    -------
+    RunOutcome or None
+        The compact outcome (or one with the error message); None if the run was cancelled.
     """
     outcome = _run(slot, settings, budget)
     if outcome is None or not outcome.ok:
@@ -121,7 +145,24 @@ def _run(slot: int | None, settings: dict, budget: RunBudget) -> RunOutcome | No
 
 
 def peak_job(slot: int | None, settings: dict, budget: RunBudget = DEFAULT_BUDGET):
-    """Peaks of one sweep point in display units, an error message, or None if cancelled."""
+    """Peaks of one sweep point in display units.
+
+    Parameters
+    ----------
+    slot : int or None
+        This job's cancel flag in the shared array (None: the run cannot be cancelled).
+    settings : dict
+        The controls of the run, in display units
+        (:meth:`~railviz.app.state.SimulationControls.settings`).
+    budget : RunBudget, optional
+        The server's limits on a run (its wall time [s] above all).
+
+    Returns
+    -------
+    dict, str or None
+        The peaks (:func:`~railviz.app.state.peaks`), the run's error message, or None if
+        the run was cancelled.
+    """
     outcome = _run(slot, settings, budget)
     if outcome is None:
         return None
@@ -171,7 +212,25 @@ def warm_up_held(timeout: float) -> tuple[int, RunOutcome | None]:
 
 def receptance_job(slot: int | None, settings: dict, budget: RunBudget = DEFAULT_BUDGET):
     """Point receptance (Euler and Timoshenko rail), named resonances and decay rate of the
-    track in ``settings``; a dict of plain arrays, or an error message."""
+    track in ``settings``.
+
+    Parameters
+    ----------
+    slot : int or None
+        This job's cancel flag in the shared array (None: the run cannot be cancelled).
+    settings : dict
+        The track controls in display units, with ``position``, ``fmin_Hz``, ``fmax_Hz``
+        [Hz] and ``points``
+        (:meth:`~railviz.app.state.SimulationControls.settings`).
+    budget : RunBudget, optional
+        Unused (the receptance is small); kept so that every job has the same signature.
+
+    Returns
+    -------
+    dict or str
+        Frequencies [Hz], receptance magnitudes [m/N] and phases [deg] per rail model, the
+        named resonances and the decay rate [dB/m]; or an error message.
+    """
     try:
         # One BLAS thread: these small dense products are several times slower on many threads
         # (and each worker shares the machine with the others).
