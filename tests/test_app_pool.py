@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import threading
 import time
 
 import pytest
 
+from railviz.app import worker
 from railviz.app.pool import RunPool
 from railviz.app.state import RunBudget, SimulationControls, summarize
 
@@ -62,7 +64,19 @@ def test_the_warm_up_computes_and_keeps_the_default_case(pool):
 def test_every_worker_process_runs_the_warm_up(pool):
     # A worker that missed it makes the first visitor it serves wait for the kernels to load and
     # the default track to be assembled (seen as a first slider change twice as slow as the next).
-    assert len(pool.warmed_workers) == pool.workers == 2
+    assert pool.ready.is_set() and pool.warm_workers == pool.workers == 2
+
+
+def test_a_failed_warm_up_leaves_a_working_process(monkeypatch):
+    def fails():
+        raise MemoryError("no room")
+
+    monkeypatch.setattr(worker, "warm_up", fails)
+    monkeypatch.setattr(worker, "_CANCEL", None)
+    monkeypatch.setattr(worker, "_DEFAULT", None)
+    warmed = multiprocessing.Value("i", 0)
+    worker.init(None, warmed)  # logs one line, does not raise: the process still takes jobs
+    assert warmed.value == 1 and worker.default_outcome() is None
 
 
 def test_a_light_run_is_answered_while_heavy_ones_hold_the_other_worker(pool):
@@ -85,7 +99,9 @@ def test_a_newer_request_cancels_the_running_one_and_replaces_the_waiting_one(po
     time.sleep(0.5)  # most likely running by now; cancelled before it starts, it ends the same way
     pool.submit("s", "run", dict(HEAVY, seed=4), inbox.callback("replaced"))
     pool.submit("s", "run", dict(LIGHT, seed=5), inbox.callback("new"))
-    assert inbox.now("replaced")[0] is None  # superseded before it started
+    # superseded before it started, or (if the old run's end let the pool start it first)
+    # stopped at once by the next request: None either way
+    assert inbox.wait("replaced", 60)[0] is None
     assert inbox.wait("old")[0] is None  # stopped at its next progress callback
     new, _ = inbox.wait("new")
     assert new.ok and new.settings["seed"] == 5

@@ -71,8 +71,6 @@ class RunPool:
     ----------
     ready : threading.Event
         Set once every worker has loaded the kernels (see :meth:`start`).
-    warmed_workers : set of int
-        Process ids of the workers that ran the warm-up.
     """
 
     def __init__(self, workers: int = 2, budget: RunBudget = DEFAULT_BUDGET, cache_size: int = 8):
@@ -84,8 +82,7 @@ class RunPool:
         # Workers start from a fork server that imported only railviz (not the web server).
         self._ctx.set_forkserver_preload(["railviz.app.worker"])
         self._cancel = self._ctx.RawArray("b", self.workers)
-        self._warm_up_barrier = self._ctx.Barrier(self.workers)
-        self.warmed_workers: set[int] = set()
+        self._warmed = self._ctx.Value("i", 0)
         self._free = list(range(self.workers))
         self._lock = threading.RLock()
         self._waiting: dict[tuple, _Job] = {}
@@ -104,16 +101,22 @@ class RunPool:
 
     def _new_executor(self):
         return ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx,
-                                   initializer=worker.init, initargs=(self._cancel, self._warm_up_barrier))
+                                   initializer=worker.init, initargs=(self._cancel, self._warmed))
+
+    @property
+    def warm_workers(self) -> int:
+        """Worker processes that have run their warm-up so far, replacements of dead ones
+        included [-]."""
+        return self._warmed.value
 
     def start(self, wait: bool = True, timeout: float = 900.0) -> "RunPool":
         """Start the workers and load the compiled kernels in each (runs the default case).
 
-        One worker goes first: on a machine without numba's cache it compiles the kernels and
-        writes the cache, which the others then load (a few seconds) instead of compiling the
-        same code at the same time. Then every worker gets one warm-up at once, held until all
-        have reached it, so that each process runs one (:func:`worker.warm_up_held`); the ids
-        of the processes that did are in :attr:`warmed_workers`.
+        Every worker process warms up once, when it starts and before it takes a job
+        (:func:`worker.init`). One process starts first: on a machine without numba's cache it
+        compiles the kernels and writes the cache, which the others then load (a few seconds)
+        instead of compiling the same code at the same time. Its default case goes into the
+        cache of finished runs.
 
         Parameters
         ----------
@@ -126,39 +129,32 @@ class RunPool:
             if self._executor is None:
                 self._executor = self._new_executor()
             executor = self._executor
-            if self._warm_up_barrier.broken:
-                self._warm_up_barrier.reset()
+        deadline = time.monotonic() + timeout
 
-        def remember(future) -> None:
-            try:
-                pid, outcome = future.result()
-                with self._lock:
-                    self.warmed_workers.add(pid)
-                if outcome is not None and outcome.ok:
-                    self._remember(outcome)
-            except Exception:  # noqa: BLE001 - a failed warm-up only costs time later
-                log.exception("warm-up failed")
+        def all_warm() -> None:
+            while self._warmed.value < self.workers and time.monotonic() < deadline:
+                time.sleep(0.05)
+            self.ready.set()
 
         def first_done(future) -> None:
-            remember(future)
-            if self.workers == 1:
-                self.ready.set()
-                return
             try:
-                rest = [executor.submit(worker.warm_up_held, timeout) for _ in range(self.workers)]
-            except RuntimeError:  # shut down meanwhile
+                outcome = future.result()
+            except Exception as exc:  # noqa: BLE001 - the pool is broken: nothing to wait for
+                log.error("the dashboard's workers did not start (%s: %s)", type(exc).__name__, exc)
                 self.ready.set()
                 return
+            if outcome is not None and outcome.ok:
+                self._remember(outcome)
+            try:
+                # As many at once as there are workers: whether or not the first is idle yet,
+                # the executor then starts every other process now, not at a visitor's run.
+                for _ in range(self.workers if self.workers > 1 else 0):
+                    executor.submit(worker.default_outcome)
+            except RuntimeError:  # shut down meanwhile
+                pass
+            threading.Thread(target=all_warm, daemon=True, name="railviz-warm-up").start()
 
-            def done(f):
-                remember(f)
-                if all(r.done() for r in rest):
-                    self.ready.set()
-
-            for f in rest:
-                f.add_done_callback(done)
-
-        executor.submit(worker.warm_up_held, 0.0).add_done_callback(first_done)
+        executor.submit(worker.default_outcome).add_done_callback(first_done)
         if wait:
             self.ready.wait(timeout)
         return self

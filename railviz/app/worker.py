@@ -8,8 +8,7 @@ superseded or over-long run stops within one chunk.
 from __future__ import annotations
 
 import collections
-import os
-import threading
+import logging
 import time
 import warnings
 
@@ -26,27 +25,40 @@ from railviz.app.state import (
 )
 
 _CANCEL = None  # multiprocessing.RawArray of int8, one flag per job slot
-_WARM_UP_BARRIER = None  # multiprocessing.Barrier, one party per worker process
-_WARMED = False  # this process has run warm_up
+_DEFAULT: RunOutcome | None = None  # the default case's compact outcome, from the warm-up
+
+log = logging.getLogger("railviz.app")
 
 
-def init(cancel_flags, warm_up_barrier=None) -> None:
-    """Worker initializer: keep the shared cancel flags and the warm-up barrier.
+def init(cancel_flags, warmed=None) -> None:
+    """Worker initializer: keep the shared cancel flags, then :func:`warm_up`.
+
+    Every process of the pool runs this once before it takes a job, a process started in place
+    of one that died too, so no visitor's run is the first of a process (which would wait for
+    the kernels to load and the default track to be assembled).
 
     Parameters
     ----------
     cancel_flags : multiprocessing.RawArray
         One int8 flag per job slot; a run stops at its next progress callback once its
         slot's flag is set.
-    warm_up_barrier : multiprocessing.Barrier, optional
-        One party per worker process (see :func:`warm_up_held`).
+    warmed : multiprocessing.Value, optional
+        A shared count [-], raised by one when this process's warm-up has ended (failed too).
     """
-    global _CANCEL, _WARM_UP_BARRIER
+    global _CANCEL
     _CANCEL = cancel_flags
-    _WARM_UP_BARRIER = warm_up_barrier
     # numba's hints for its developers (shown while it compiles) are no message for the
     # server's console.
     warnings.simplefilter("ignore", NumbaPerformanceWarning)
+    try:
+        warm_up()
+    except Exception as exc:  # noqa: BLE001 - a failed warm-up only costs the first run time
+        log.error("a worker's warm-up failed (%s: %s); its first run loads what it needs",
+                  type(exc).__name__, exc)
+    finally:
+        if warmed is not None:
+            with warmed.get_lock():
+                warmed.value += 1
 
 
 def _callback(slot: int | None, budget: RunBudget):
@@ -173,41 +185,29 @@ def peak_job(slot: int | None, settings: dict, budget: RunBudget = DEFAULT_BUDGE
 
 def warm_up() -> RunOutcome:
     """Load the compiled kernels (numba's cache) by running the default case, and the
-    receptance code by a small receptance; returns the default case's outcome."""
-    global _WARMED
-    settings = {name: getattr(SimulationControls(), name) for name in SIMULATION_PARAMETERS}
-    outcome = run_job(None, settings)
-    receptance_job(None, dict(settings, position="midspan", fmin_Hz=20.0, fmax_Hz=3000.0, points=20))
-    _WARMED = True
-    return outcome
-
-
-def warm_up_held(timeout: float) -> tuple[int, RunOutcome | None]:
-    """:func:`warm_up` unless this process ran it already, then wait until every worker has
-    reached this point.
-
-    The pool submits one of these per worker at once: a process waiting here cannot take a
-    second one, so each lands in a process of its own (a process that takes none would leave
-    its first visitor waiting for the kernels to load and the default track to be assembled).
-
-    Parameters
-    ----------
-    timeout : float
-        Longest wait for the other workers [s]; past it (or if the barrier is broken) this
-        process returns anyway. 0: do not wait (the first worker's warm-up, alone).
+    receptance code by a small receptance.
 
     Returns
     -------
-    tuple of (int, RunOutcome or None)
-        This process's id, and the default case's outcome if this call ran :func:`warm_up`.
+    RunOutcome
+        The default case's compact outcome (also kept for :func:`default_outcome`).
     """
-    outcome = None if _WARMED else warm_up()
-    if _WARM_UP_BARRIER is not None and timeout > 0:
-        try:
-            _WARM_UP_BARRIER.wait(timeout)
-        except threading.BrokenBarrierError:
-            pass
-    return os.getpid(), outcome
+    global _DEFAULT
+    settings = {name: getattr(SimulationControls(), name) for name in SIMULATION_PARAMETERS}
+    _DEFAULT = run_job(None, settings)
+    receptance_job(None, dict(settings, position="midspan", fmin_Hz=20.0, fmax_Hz=3000.0, points=20))
+    return _DEFAULT
+
+
+def default_outcome() -> RunOutcome | None:
+    """The default case's compact outcome computed by this process's warm-up.
+
+    Returns
+    -------
+    RunOutcome or None
+        None if the warm-up failed.
+    """
+    return _DEFAULT
 
 
 def receptance_job(slot: int | None, settings: dict, budget: RunBudget = DEFAULT_BUDGET):
