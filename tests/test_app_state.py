@@ -550,6 +550,46 @@ def test_receptance_tab_follows_the_track_controls(view):
     assert tab.data["resonances"]["euler"]["rail_on_pads"] > softer_peak
 
 
+class _HeldPool:
+    """Keeps each submitted job, to deliver its value later in any order."""
+
+    def __init__(self):
+        self.jobs = []
+
+    def submit(self, session, kind, settings, on_done, function=None, cancel_running=True):
+        self.jobs.append((settings, on_done, function))
+        return "queued"
+
+    def cancel(self, *args, **kwargs):
+        pass
+
+
+def test_an_older_receptance_ending_after_a_newer_one_is_not_shown():
+    from railviz.app import worker
+    from railviz.app.receptance import ReceptanceView
+
+    controls = SimulationControls()
+    pool = _HeldPool()
+    tab = ReceptanceView(controls, pool, "s", lambda fn, *args: fn(*args), points=20)
+    tab.active = True
+    controls.rail_pad_stiffness_MN_m = 2 * controls.rail_pad_stiffness_MN_m
+    (old, old_done, job), (new, new_done, _) = pool.jobs
+    new_done(job(None, new))
+    stiff = tab.data["resonances"]["euler"]["rail_on_pads"]
+    old_done(job(None, old))  # the softer track's, late
+    assert tab.data["resonances"]["euler"]["rail_on_pads"] == stiff
+    assert stiff > worker.receptance_job(None, old)["resonances"]["euler"]["rail_on_pads"]
+
+
+def test_a_superseded_receptance_stops_between_its_parts(monkeypatch):
+    from railviz.app import worker
+
+    settings = dict(SimulationControls().settings(), position="midspan", fmin_Hz=50.0, fmax_Hz=1500.0, points=20)
+    monkeypatch.setattr(worker, "_CANCEL", [1])  # slot 0's flag set by a newer request
+    assert worker.receptance_job(0, settings) is None
+    assert isinstance(worker.receptance_job(None, settings), dict)  # a job without a slot runs
+
+
 def test_app_command_defaults_to_this_machine_and_refuses_bad_options(capsys):
     from railviz.cli import build_parser, main
 

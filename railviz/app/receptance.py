@@ -65,6 +65,7 @@ class ReceptanceView(pn.viewable.Viewer):
         self._session = session
         self._schedule = schedule
         self._stale = True
+        self._generation = 0  # of the newest request: an older result arriving later is dropped
         self.data = None
         self._figures = None  # ReceptanceFigures on display
         self._panes = {k: pn.pane.Bokeh(None, sizing_mode="stretch_width", css_classes=[f"rv-receptance-{k}"],
@@ -94,17 +95,20 @@ class ReceptanceView(pn.viewable.Viewer):
         settings = dict(self.controls.settings(), position=self.position, fmin_Hz=self.fmin_Hz,
                         fmax_Hz=self.fmax_Hz, points=self.points)
         self._say(f"Computing the receptance of {self.controls.track} ({self.points} frequencies)…")
+        self._generation += 1
+        generation = self._generation
         self._pool.submit(self._session, "receptance", settings,
-                          lambda value: self._schedule(self._show, value), function=worker.receptance_job)
+                          lambda value: self._schedule(self._show, value, generation),
+                          function=worker.receptance_job)
 
     def _say(self, text, error=False):
         self.message = text
         color = "#b00020" if error else "inherit"
         self._text.object = f"<div class='rv-receptance-text' style='color:{color}'>{html.escape(text)}</div>"
 
-    def _show(self, value):
-        if value is None:
-            return  # superseded by a newer request
+    def _show(self, value, generation=None):
+        if value is None or (generation is not None and generation != self._generation):
+            return  # superseded by a newer request (an older run may end after a newer one)
         if isinstance(value, str):
             self._say(value, error=True)
             return

@@ -227,27 +227,37 @@ def receptance_job(slot: int | None, settings: dict, budget: RunBudget = DEFAULT
 
     Returns
     -------
-    dict or str
+    dict, str or None
         Frequencies [Hz], receptance magnitudes [m/N] and phases [deg] per rail model, the
-        named resonances and the decay rate [dB/m]; or an error message.
+        named resonances and the decay rate [dB/m]; an error message; or None if a newer
+        request stopped it (checked between its parts).
     """
+    def cancelled() -> bool:
+        return slot is not None and _CANCEL is not None and bool(_CANCEL[slot])
+
     try:
         # One BLAS thread: these small dense products are several times slower on many threads
         # (and each worker shares the machine with the others).
         with threadpool_limits(limits=1, user_api="blas"):
-            return _receptance(settings)
+            return _receptance(settings, cancelled)
     except ValueError as exc:
         return f"Invalid input: {exc}"
+    except RunCancelled:
+        return None
 
 
-def _receptance(settings: dict) -> dict:
+def _receptance(settings: dict, cancelled) -> dict:
     track = build_inputs(settings).track
     frequency = np.geomspace(settings["fmin_Hz"], settings["fmax_Hz"], int(settings["points"]))
     out = {"frequency": frequency, "track": track.name, "curves": {}, "resonances": {}}
     for model in ("euler", "timoshenko"):
+        if cancelled():
+            raise RunCancelled
         r = railviz.receptance(track, frequency, settings["position"], rail_model=model)
         out["curves"][model] = (r.magnitude, np.degrees(r.phase))
         out["resonances"][model] = railviz.resonances(track, rail_model=model)
+    if cancelled():
+        raise RunCancelled
     decay = railviz.decay_rate(track, fmin=max(100.0, settings["fmin_Hz"]),
                                fmax=min(5000.0, settings["fmax_Hz"]), points_per_band=3)
     out["decay"] = (decay.band_centre, decay.decay_rate, decay.lower_limit)
