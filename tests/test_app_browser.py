@@ -15,6 +15,7 @@ import socket
 import subprocess
 import sys
 import time
+import urllib.parse
 from pathlib import Path
 
 import pytest
@@ -116,11 +117,19 @@ def server(tmp_path_factory):
 
 @pytest.fixture
 def console(page):
-    """Console errors and uncaught exceptions of the page."""
+    """Console errors, uncaught exceptions and requests to any host but this machine (the page
+    must work offline: a style sheet or script named on a CDN fails to load there)."""
     errors = []
     page.on("console", lambda msg: errors.append(f"console.{msg.type}: {msg.text}") if msg.type == "error" else None)
     page.on("pageerror", lambda exc: errors.append(f"pageerror: {exc}"))
+    page.on("request", lambda request: None if _on_this_machine(request.url)
+            else errors.append(f"request off this machine: {request.url}"))
     return errors
+
+
+def _on_this_machine(url: str) -> bool:
+    parts = urllib.parse.urlsplit(url)
+    return parts.scheme in ("data", "blob", "about") or parts.hostname in ("127.0.0.1", "localhost")
 
 
 def _open(page, url):
