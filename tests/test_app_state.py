@@ -104,6 +104,14 @@ def test_controls_made_with_another_spectrum_family_start_on_its_own_class():
     assert smooth.irregularity is None
 
 
+@pytest.mark.parametrize("family, cls, valid", [("german", "6", "'low', 'high'"), ("none", "low", "''"),
+                                                ("fra", "high", "'1', '2', '3', '4', '5', '6'")])
+def test_a_class_the_family_lacks_is_refused_not_replaced(family, cls, valid):
+    # only a class the caller did not give is the family's default; a given one is kept or refused
+    with pytest.raises(ValueError, match=rf"spectrum_class='{cls}' .*'{family}' \(valid: {valid}\)"):
+        SimulationControls(spectrum=family, spectrum_class=cls)
+
+
 def test_the_train_slider_spans_the_budgets_vehicles():
     assert SimulationControls.param.n_vehicles.softbounds == (1, state.RunBudget().max_vehicles)
 

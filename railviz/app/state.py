@@ -477,7 +477,13 @@ class SimulationControls(param.Parameterized):
     ----------
     **params
         Values of the controls, in display units; those of a track preset that are not given
-        come from the preset of ``track``.
+        come from the preset of ``track``. Without ``spectrum_class`` the class is the
+        family's own default (FRA 6, German low).
+
+    Raises
+    ------
+    ValueError
+        If a value is not allowed, e.g. a ``spectrum_class`` the ``spectrum`` family lacks.
     """
 
     # vehicle and train
@@ -621,10 +627,13 @@ class SimulationControls(param.Parameterized):
 
     def __init__(self, **params):
         super().__init__(**params)
-        # The class given (or the default, FRA's 6) is remembered only for a family that has it:
-        # SimulationControls(spectrum="none") or (spectrum="german") then start on that
-        # family's own default class.
+        # A class given must be one of the family's; without one the family's own default is
+        # taken: SimulationControls(spectrum="none") or (spectrum="german") do not inherit FRA's 6.
         classes = spectrum_families().get(self.spectrum, {"": ""})
+        if "spectrum_class" in params and self.spectrum_class not in classes:
+            valid = ", ".join(repr(c) for c in classes)
+            raise ValueError(f"spectrum_class={self.spectrum_class!r} is not a track class of the "
+                             f"spectrum {self.spectrum!r} (valid: {valid})")
         self._last_class = {self.spectrum: self.spectrum_class} if self.spectrum_class in classes else {}
         # Fill from the track preset whatever the caller did not set explicitly.
         self._fill_from_track(skip=set(params))
