@@ -297,6 +297,19 @@ def test_decimate_keeps_peaks():
     assert ys.max() == y.max() and ys.min() == y.min() and np.all(np.diff(xs) >= 0)
 
 
+@pytest.mark.parametrize("n", [17_800, 999_999, 1_003])
+@pytest.mark.parametrize("where", ["bucket", "tail"])
+def test_decimation_is_bounded_and_keeps_peaks_in_the_last_short_bucket(n, where):
+    # 17 800 and 999 999 samples leave 16 and 1999 samples after the last whole bucket of 500
+    y = np.sin(np.linspace(0.0, 60.0, n))
+    peak = n - 2 if where == "tail" else n // 3
+    y[peak], y[peak + 1] = 7.0, -7.0
+    idx = plots.decimation_indices(y, 500)
+    assert idx.size <= 2 * 500
+    assert np.all(np.diff(idx) > 0) and idx[0] >= 0 and idx[-1] < n
+    assert y[idx].max() == y.max() == 7.0 and y[idx].min() == y.min() == -7.0
+
+
 def test_figure_data_names_every_wheel_and_pins_by_what_differs(default_outcome):
     faster = run_settings(dict(default_outcome.settings, speed_kmh=120.0))
     data = plots.figure_data(default_outcome)

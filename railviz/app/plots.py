@@ -9,8 +9,8 @@ keeps its figures and receives only new data; a change of the series (another tr
 pinned run, the x-axis) or of the style (presentation mode, legends) builds new figures and
 replaces the panes' objects. (HoloViews streams, a ``DynamicMap`` with a ``Pipe`` per figure,
 do the same but cost the server about 0.3 s of CPU per run for the seven figures, against 2 ms
-here: see docs/dashboard.md.) Long histories are reduced to about ``2 * MAX_BUCKETS`` points at
-most by keeping each bucket's minimum and maximum, so peaks survive the reduction; the CSV
+here: see docs/dashboard.md.) Long histories are reduced to at most ``2 * MAX_BUCKETS`` points
+by keeping each bucket's minimum and maximum, so peaks survive the reduction; the CSV
 download has every step.
 """
 
@@ -138,10 +138,11 @@ class FigureData:
 
 
 def decimation_indices(y, max_buckets: int = MAX_BUCKETS) -> np.ndarray:
-    """Indices of the minimum and maximum of each of ``max_buckets`` buckets of ``y``.
+    """Indices of the minimum and maximum of each of at most ``max_buckets`` buckets of ``y``.
 
-    Keeping each bucket's extremes keeps the peaks a plot must show; the few samples after
-    the last whole bucket are all kept.
+    Keeping each bucket's extremes keeps the peaks a plot must show. The buckets hold
+    ``ceil(n / max_buckets)`` samples each; the samples after the last whole bucket form one
+    more, shorter bucket, of which the minimum and maximum are kept too.
 
     Parameters
     ----------
@@ -153,7 +154,7 @@ def decimation_indices(y, max_buckets: int = MAX_BUCKETS) -> np.ndarray:
     Returns
     -------
     numpy.ndarray of int
-        Sorted indices into ``y``, at most ``2 * max_buckets`` plus one bucket's length.
+        Sorted distinct indices into ``y``, at most ``2 * max_buckets``.
     """
     y = np.asarray(y)
     n = y.size
@@ -165,7 +166,9 @@ def decimation_indices(y, max_buckets: int = MAX_BUCKETS) -> np.ndarray:
     offsets = np.arange(blocks.shape[0]) * size
     lo = blocks.argmin(axis=1) + offsets
     hi = blocks.argmax(axis=1) + offsets
-    return np.sort(np.concatenate([lo, hi, np.arange(m, n)]))
+    # n <= size * max_buckets, so the whole buckets and the shorter last one are max_buckets at most
+    tail = [m + y[m:].argmin(), m + y[m:].argmax()] if m < n else []
+    return np.unique(np.concatenate([lo, hi, np.asarray(tail, dtype=lo.dtype)]))
 
 
 def decimate(x, y, max_buckets: int = MAX_BUCKETS):
