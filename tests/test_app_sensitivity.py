@@ -101,6 +101,29 @@ def test_a_rerun_on_a_study_folder(tmp_path, sensitivity_table):
     assert view.source.startswith("Rerun on synthetic") and "4 networks" in view.source
 
 
+def test_a_rerun_on_a_partly_run_study_tells_the_visitor_what_the_analyses_warned(tmp_path, sensitivity_table):
+    # 40 of the 64 cases ran, and the two vehicles weigh the same: the factorial indices describe
+    # the cells present and the networks leave the mass out; the tab must say both, in plain text
+    root = tmp_path / "studies"
+    (root / "partial").mkdir(parents=True)
+    table = synthetic_study_table(lambda x: 1 + x["speed_m_s"], noise=0.01, seed=3).iloc[:40]
+    table = table.assign(vehicle_mass_kg=30_000.0)
+    table.to_csv(root / "partial" / "results.csv", index=False)
+    view = tab.SensitivityView(path=sensitivity_table, root=root)
+    view.load()
+    view.param.update(study_dir="partial", networks=2, epochs_min=100, epochs_max=200)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        view.rerun()  # no server: runs synchronously, in this thread
+    assert not [w for w in caught if issubclass(w.category, RailvizWarning)]  # nothing on the console
+    assert not view.running and view._progress.value == 100  # noqa: SLF001
+    assert "inputs constant over the study are left out of the networks: ['vehicle_mass_kg']" in view.source
+    assert "the table has 40 of the 64 cells of the full factorial" in view.source
+    assert "\n" not in view.source and view.source.count("left out") == 1  # one line, each message once
+    shown = view.charts().objects[0].object  # the source line above the charts
+    assert "40 of the 64 cells" in shown and "vehicle_mass_kg" in shown
+
+
 def test_inputs_are_explained_and_output_sets_offered(sensitivity_table, tmp_path):
     from railviz import sensitivity
 
