@@ -324,3 +324,45 @@ def test_cli_unfinished_simulator_folder_is_refused_before_anything_is_written(
     err = capsys.readouterr().err
     assert code == 2 and "1 of" in err and "runs are not done" in err and err.count("\n") == 1
     assert not (tmp_path / "x").exists() and not (tmp_path / "pkg").exists()
+
+
+def test_cli_ann_notes_are_the_anns_own_not_another_threads(monkeypatch):
+    # The notes come from this thread's collector: a warning another thread issues meanwhile
+    # (another case, a dashboard session) stays that thread's and is not printed as the ANN's.
+    import threading
+    import warnings
+
+    from railviz._validation import RailvizWarning
+    from railviz._warnings import warn
+
+    def ann_sensitivity(table, **options):
+        warn("inputs constant over the study are left out of the networks: ['speed_m_s']")
+        other = threading.Thread(target=warnings.warn, args=("another thread's warning", RailvizWarning))
+        other.start()
+        other.join()
+        return "ann"
+
+    monkeypatch.setattr(_cli, "ann_sensitivity", ann_sensitivity)
+    args = argparse.Namespace(networks=2, iterations=(2, 4), seed=0, output_unit="sigmoid", threads=1,
+                              reading="acceptable", no_calibration=True)
+    notes = []
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert _cli._ann(args, None, ["contact_force_increment_N"], False, notes) == "ann"
+    assert notes == ["inputs constant over the study are left out of the networks: ['speed_m_s']"]
+    assert [str(w.message) for w in caught] == ["another thread's warning"]
+
+
+def test_cli_constant_input_is_a_plain_line(study_dir, tmp_path, capsys):
+    df = pd.read_csv(study_dir / "results.csv").assign(vehicle_mass_kg=30_000.0)
+    study = tmp_path / "study"
+    study.mkdir()
+    df.to_csv(study / "results.csv", index=False)
+    code = cli.main(["sensitivity", str(study), "--out", str(tmp_path / "o"), "--networks", "3",
+                     "--iterations", "2", "4", "--no-factorial", "--no-plots", "--no-progress",
+                     "--no-calibration", "--outputs", "contact_force_increment_N"])
+    assert code == 0
+    printed = capsys.readouterr()
+    expected = "inputs constant over the study are left out of the networks: ['vehicle_mass_kg']"
+    assert printed.out.splitlines().count(expected) == 1
+    assert "Warning" not in printed.out + printed.err and printed.err == ""

@@ -31,11 +31,11 @@ from __future__ import annotations
 
 import dataclasses
 import sys
-import warnings
 from pathlib import Path
 
 from railviz import _argtypes as argtypes
 from railviz._files import atomic_write_text
+from railviz._warnings import collecting
 from railviz.studies import load_results
 
 from . import report
@@ -230,14 +230,15 @@ def _check_bounds(args) -> None:
 
 
 def _ann(args, table, outputs, progress, notes: list):
-    # constant inputs etc. are reported as plain lines, not as Python warnings
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
+    # Constant inputs etc. are reported as plain lines, not as Python warnings. The ANN warns
+    # through railviz._warnings.warn in this thread (its training threads only run compiled
+    # loops), so this thread's collector keeps them without touching the process's filters.
+    with collecting() as caught:
         ann = ann_sensitivity(table, outputs=outputs, n_networks=args.networks,
                               iterations=tuple(args.iterations), seed=args.seed, progress=progress,
                               output_activation=args.output_unit, n_threads=args.threads,
                               admissibility=args.reading, calibrate=not args.no_calibration)
-    notes += [str(w.message) for w in caught]
+    notes += caught
     return ann
 
 
