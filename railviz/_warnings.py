@@ -30,7 +30,20 @@ _COLLECTOR: contextvars.ContextVar[list | None] = contextvars.ContextVar(
 
 
 def one_line(message) -> str:
-    """``message`` as one line, its runs of white space (newlines too) made single spaces."""
+    """``message`` as one line, its runs of white space (newlines too) made single spaces.
+
+    What a collected warning holds and what the ``railviz`` command prints of any warning.
+
+    Parameters
+    ----------
+    message : object
+        A warning or its text (anything :class:`str` accepts).
+
+    Returns
+    -------
+    str
+        The text on one line, without leading or trailing white space.
+    """
     return " ".join(str(message).split())
 
 

@@ -23,6 +23,7 @@ from railviz import irregularity as irr
 from railviz import presets
 from railviz._files import atomic_write_csv
 from railviz._validation import without_file_content
+from railviz._warnings import one_line
 from railviz.app import _cli as app_cli
 from railviz.parameters import SPEED, field_info
 from railviz.sensitivity import _cli as sensitivity_cli
@@ -313,7 +314,7 @@ class _OneLineWarnings:
         self.shown: set[str] = set()
 
     def __call__(self, message, category, filename, lineno, file=None, line=None):
-        text = " ".join(str(message).split())
+        text = one_line(message)
         if text not in self.shown:
             self.shown.add(text)
             # tqdm.write puts the line above a progress bar instead of through it

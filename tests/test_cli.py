@@ -136,3 +136,19 @@ def test_one_spelling_for_each_option_across_commands():
     for name in visible:
         assert name.replace("--n-", "--") == name or name.replace("--n-", "--") not in visible
     assert not visible & {"--n-modes", "--quiet", "--n-jobs", "--num-samples"}
+
+
+def test_the_command_shows_each_warning_once_on_one_line_as_a_collector_keeps_it(capsys):
+    from railviz import cli
+    from railviz._validation import RailvizWarning
+    from railviz._warnings import collecting, warn
+
+    text = "the rail pad\n    is   stiff;\tthe\r\nrun goes on "
+    with collecting() as kept:
+        warn(text)  # what a study's case keeps in its record
+    show = cli._OneLineWarnings()  # noqa: SLF001
+    for _ in range(2):
+        show(text, RailvizWarning, "railviz/x.py", 1)
+    err = capsys.readouterr().err
+    assert kept == ["the rail pad is stiff; the run goes on"]
+    assert err == f"railviz: warning: {kept[0]}\n"
