@@ -63,6 +63,9 @@ class SolverReport:
         Wall-clock time of the whole call, set-up included [s].
     integration_time : float
         Wall-clock time of the time-stepping loop alone [s].
+    pivoted_contact_solves : int
+        Newton steps whose linear system met a pivot below 1/2 without pivoting (which a
+        positive definite flexibility never gives) and was solved with partial pivoting.
     """
 
     steps: int
@@ -75,6 +78,7 @@ class SolverReport:
     converged: bool
     wall_time: float
     integration_time: float
+    pivoted_contact_solves: int = 0
 
     @property
     def time_per_step(self) -> float:

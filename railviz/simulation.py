@@ -847,7 +847,9 @@ def simulate(
     ValueError
         If any parameter is out of range; the message names it, its value and the range.
     SimulationDivergedError
-        If the integration produces non-finite values; the message names a likely cause.
+        If the integration produces non-finite values; the message names a likely cause. A
+        failed contact iteration (:class:`railviz.solver.ContactSolveError`, a subclass)
+        names the time, the wheel and what failed; the run stops at that step.
     """
     # Multi-threaded BLAS is far slower than one thread for these small products.
     with _blas_libraries().limit(limits=1, user_api="blas"):
@@ -866,6 +868,9 @@ def simulate(
             rec = integrator.integrate(run, points, callback=callback, progress=bar)
         except SimulationDivergedError as err:
             cause = _divergence_cause(run.problem, integrator, None)
+            if isinstance(err, solver.ContactSolveError):  # keeps the time, wheel, what failed
+                raise solver.ContactSolveError(f"{err}; likely cause: {cause}", err.time,
+                                               err.step, err.wheel, err.what) from None
             raise SimulationDivergedError(f"{err}; likely cause: {cause}") from None
         finally:
             if bar is not None:
@@ -947,6 +952,7 @@ def _result(run, points, integrator, rec, options) -> Result:
         converged=bool(stats[3] == 0),
         wall_time=_time.perf_counter() - options["t_start"],
         integration_time=rec.integration_time,
+        pivoted_contact_solves=int(stats[8]),
     )
     irregularity = options["irregularity"]
     describe = getattr(irregularity, "describe", None)

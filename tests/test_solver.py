@@ -426,3 +426,84 @@ def test_bounded_cache_keeps_the_most_recently_used():
         assert cache.get_or_build(key, lambda k=key: build(k)) == key * 10
     assert built == [1, 2, 3, 2]  # 2 was dropped when 3 came (1 had been used since)
     assert len(cache) == 2
+
+
+# --- The contact Newton iteration: its small solve and its failures ------------------------
+
+@pytest.mark.parametrize("matrix", [
+    [[1e-20, 1.0], [1.0, 1.0]],             # tiny first pivot: unpivoted gives y0 = 0
+    [[0.0, 2.0, 1.0], [1.0, 1.0, 0.0], [3.0, 0.0, 1.0]],  # zero first pivot
+    [[1.0, 1.0, 0.0], [1.0, 1.0, 2.0], [0.0, 3.0, 1.0]],  # zero pivot after one column
+    [[-1.0, 2.0], [2.0, 1.0]],               # symmetric, indefinite: negative pivot
+])
+def test_contact_solve_pivots_when_it_must(matrix):
+    m = np.array(matrix)
+    x = np.arange(1.0, len(m) + 1.0)
+    y = x.copy()
+    status = kernel.small_solve(m.copy(), y)
+    assert status == -2  # the guard saw the bad pivot and pivoted
+    assert np.allclose(m @ y, x, rtol=0.0, atol=1e-13)
+
+
+def test_contact_solve_of_a_positive_definite_jacobian_does_not_pivot():
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=(6, 6))
+    flex = a @ a.T + 6 * np.eye(6)               # symmetric positive definite
+    d = np.diag(rng.uniform(0.0, 2.0, 6))        # Hertz springs, >= 0
+    jac = np.eye(6) + d @ flex
+    x = rng.normal(size=6)
+    y = x.copy()
+    assert kernel.small_solve(jac.copy(), y) == -1
+    assert np.allclose(y, np.linalg.solve(jac, x), rtol=1e-12, atol=0.0)
+
+
+@pytest.mark.parametrize("bad", [[[1.0, 2.0], [2.0, 4.0]], [[np.nan, 1.0], [1.0, 1.0]],
+                                 [[1.0, 1.0], [1.0, np.inf]]])
+def test_contact_solve_reports_a_singular_or_non_finite_system(bad):
+    assert kernel.small_solve(np.array(bad), np.ones(2)) >= 0
+
+
+def test_newton_contact_solves_hertz_with_an_indefinite_flexibility():
+    """A flexibility the unpivoted elimination cannot take (a pivot of I + D F near 0.3):
+    the iteration still converges to forces that satisfy Hertz's law with it."""
+    hertz = np.array([1e11, 1e11])
+    target = np.array([3e4, 4e4])                              # [N]
+    d = (target / hertz) ** (2.0 / 3.0)                        # their compressions [m]
+    k = 1.5 * hertz * np.sqrt(d)                               # Hertz springs there [N/m]
+    flex = np.array([[-0.7 / k[0], 2e-10], [2e-10, 1e-9]])     # f00 < 0: not definite
+    zfree = d + flex @ target
+    p = 0.98 * target                                          # the previous step's forces
+    iters, outcome, wheel, pivoted = kernel.newton_contact(zfree, flex, hertz, np.zeros(2),
+                                                           p, 1e-6, 50)
+    assert (outcome, wheel) == (kernel.NEWTON_CONVERGED, -1) and pivoted >= 1
+    comp = zfree - flex @ p
+    assert np.allclose(p, hertz * comp ** 1.5, rtol=1e-9)
+    assert np.allclose(p, target, rtol=1e-9)
+
+
+def test_newton_contact_names_the_wheel_of_a_non_finite_compression():
+    hertz = np.full(4, 1e11)
+    flex = 1e-9 * np.eye(4)
+    z0 = np.array([0.0, 0.0, np.nan, 0.0])
+    out = kernel.newton_contact(np.full(4, 1e-4), flex, hertz, z0, np.zeros(4), 1e-6, 50)
+    assert out[1:3] == (kernel.NEWTON_BAD_COMPRESSION, 2)
+
+
+def test_failed_contact_iteration_stops_the_run_naming_time_and_wheel(c62a, short_track):
+    """A non-finite irregularity under one wheel at one step (what a corrupted profile fed
+    straight to the integrator would give) stops the run there with an error, not NaN."""
+    train = railviz.Train(vehicles=(c62a,))
+    problem = assemble(train, short_track)
+    integ = solver.Integrator(1e-4)
+    x0, _, _ = run_layout(train, short_track, 20.0, 1e-4)
+    u0, v0, _ = initial_state(train, short_track, 20.0, problem=problem)
+    z0 = np.zeros((301, 4))
+    z0[250, 3] = np.nan
+    run = solver.Run(problem, x0, 20.0, z0, u0, v0)
+    points = solver.ObservationPoints.on(short_track, [0.5 * short_track.length])
+    with pytest.raises(solver.ContactSolveError,
+                       match=r"Newton iteration failed at t = 0\.025 s \(step 250\), wheel 3 "
+                             r"\(vehicle 0, its wheel 3\): the wheel-rail compression") as info:
+        integ.integrate(run, points)
+    assert (info.value.step, info.value.wheel) == (250, 3)
+    assert isinstance(info.value, railviz.SimulationDivergedError)

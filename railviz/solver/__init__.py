@@ -12,11 +12,12 @@ The track solve costs ``O(K + N)`` per step on sleepers at ``x_i = i l / M`` (se
 :mod:`railviz.solver.operators` and docs/model.md).
 """
 
-from railviz.solver.integrator import (Integrator, ObservationPoints, Recording, Run,
-                                       SimulationDivergedError)
+from railviz.solver.integrator import (ContactSolveError, Integrator, ObservationPoints,
+                                       Recording, Run, SimulationDivergedError)
 from railviz.solver.problem import (BoundedCache, Problem, assemble, characteristic_length,
                                     clear_caches, end_distance, track_reference)
 
 __all__ = ["Integrator", "ObservationPoints", "Recording", "Run", "SimulationDivergedError",
+           "ContactSolveError",
            "Problem", "assemble", "characteristic_length", "end_distance", "track_reference",
            "clear_caches", "BoundedCache"]

@@ -20,7 +20,8 @@ from railviz.solver import kernel
 from railviz.solver.operators import transform
 from railviz.solver.problem import Problem
 
-__all__ = ["ObservationPoints", "Run", "Integrator", "Recording", "SimulationDivergedError"]
+__all__ = ["ObservationPoints", "Run", "Integrator", "Recording", "SimulationDivergedError",
+           "ContactSolveError"]
 
 #: Steps per call of the compiled loop: between calls the run reports progress, calls the
 #: callback and lets Python see an interrupt (Ctrl-C, SIGTERM), so a chunk stays well under a
@@ -30,6 +31,49 @@ CHUNK_STEPS = 2000
 
 class SimulationDivergedError(RuntimeError):
     """The time integration produced non-finite or absurd values."""
+
+
+class ContactSolveError(SimulationDivergedError):
+    """The contact forces' Newton iteration failed at a step; the run stops there.
+
+    Attributes
+    ----------
+    time : float
+        Time of the failed step [s].
+    step : int
+        Its index.
+    wheel : int
+        The wheel (0-based, front first along the train) where it failed.
+    what : str
+        What failed, in words.
+    """
+
+    def __init__(self, message, time, step, wheel, what):
+        super().__init__(message)
+        self.time, self.step, self.wheel, self.what = time, step, wheel, what
+
+
+#: What a failed contact iteration means (``kernel.NEWTON_*``), in words.
+_NEWTON_FAILURES = {
+    kernel.NEWTON_BAD_COMPRESSION: "the wheel-rail compression there is not finite (the "
+                                   "state or the irregularity under the wheel overflowed)",
+    kernel.NEWTON_BAD_STEP: "its Newton step is not finite",
+    kernel.NEWTON_SINGULAR: "its linear system (the contact Jacobian) is singular even with "
+                            "pivoting",
+}
+
+
+def _failure(stats, dt: float) -> SimulationDivergedError:
+    """The error of a run the compiled loop stopped (``stats[4]`` set)."""
+    step, t = int(stats[5]), stats[5] * dt
+    if stats[6] == 0:
+        return SimulationDivergedError(
+            f"the integration produced non-finite values at t = {t:.4g} s (step {step})")
+    wheel = int(stats[7])
+    what = _NEWTON_FAILURES[int(stats[6])]
+    return ContactSolveError(
+        f"the contact forces' Newton iteration failed at t = {t:.4g} s (step {step}), wheel "
+        f"{wheel} (vehicle {wheel // 4}, its wheel {wheel % 4}): {what}", t, step, wheel, what)
 
 
 @dataclass(frozen=True)
@@ -247,12 +291,17 @@ class Integrator:
         ------
         SimulationDivergedError
             If a step gives non-finite values; the message names the step and time.
+        ContactSolveError
+            (a ``SimulationDivergedError``) If the contact forces' Newton iteration fails at a
+            step (a compression or a step not finite, or a singular system even with
+            pivoting); the message names the time, the wheel and what failed. A step whose
+            iteration only reaches the iteration limit is counted, not an error.
         """
         op = run.problem.operator(self.coefficients())
         state, compression = self._start(run, op)
         rec, probes = self._records(run, points, state, compression, op)
         scheme, rail, veh, contact = self._tuples(run)
-        stats = np.zeros(6, dtype=np.int64)
+        stats = np.zeros(kernel.N_STATS, dtype=np.int64)
         n = run.n_steps
         t0 = _time.perf_counter()
         done = 0
@@ -261,9 +310,7 @@ class Integrator:
             kernel.advance(done, count, scheme, rail, op, veh, contact, probes, state, rec,
                            stats)
             if stats[4]:
-                raise SimulationDivergedError(
-                    f"the integration produced non-finite values at t = {stats[5] * self.dt:.4g} s "
-                    f"(step {stats[5]})")
+                raise _failure(stats, self.dt)
             done += count
             if progress is not None:
                 progress.update(count)

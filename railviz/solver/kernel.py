@@ -24,7 +24,8 @@ import numba
 import numpy as np
 
 __all__ = ["Scheme", "Rail", "Vehicles", "Contact", "Probes", "State", "Records",
-           "solve_stored", "advance"]
+           "solve_stored", "advance", "newton_contact", "small_solve", "PIVOT_FLOOR",
+           "N_STATS"]
 
 #: Newmark parameters and contact iteration settings.
 Scheme = namedtuple("Scheme", ["dt", "beta", "gamma", "tol", "max_iter"])
@@ -46,6 +47,9 @@ State = namedtuple("State", ["uv", "vv", "av", "q", "vq", "aq", "s", "vs", "a_s"
 #: Time histories filled by the loop (row = step).
 Records = namedtuple("Records", ["p", "delta", "uv", "av", "rail_d", "rail_a",
                                  "sleeper_d", "sleeper_a", "pad_force"])
+
+#: Length of the ``stats`` array of :func:`advance`.
+N_STATS = 9
 
 #: Reassociation and fused multiply-adds only: no "nnan"/"ninf" (the loop checks finiteness).
 _NB = dict(cache=True, nogil=True, fastmath={"reassoc", "contract"})
@@ -558,16 +562,78 @@ def _track_flexibility(op, rail, xw, sk, flex, work, per_run, pairs):
 # Small dense solve for the contact Newton iteration
 # ----------------------------------------------------------------------------------------
 
+#: Smallest pivot the unpivoted elimination accepts. The contact Jacobian ``I + D F``
+#: (``D >= 0`` diagonal, ``F`` the symmetric positive definite flexibility) has the pivots of
+#: ``I + D^1/2 F D^1/2``, each at least 1; one below this means that assumption broke (an
+#: indefinite flexibility, an overflow), and the elimination goes on with pivoting.
+PIVOT_FLOOR = 0.5
+
+#: Outcome of :func:`_newton_contact` (``stats[6]`` of :func:`advance` on a failure).
+NEWTON_CONVERGED, NEWTON_NOT_CONVERGED = 0, 1
+#: The compression at a wheel, the Newton step, or (even with pivoting) the linear solve failed.
+NEWTON_BAD_COMPRESSION, NEWTON_BAD_STEP, NEWTON_SINGULAR = 2, 3, 4
+
+
+@numba.njit(**_NB)
+def _eliminate_pivoted(m, x, c0):
+    """Forward elimination of columns ``c0..n-1`` with partial (row) pivoting, in place.
+
+    The columns before ``c0`` are already eliminated, so what is left is a system of its own
+    (the Schur complement) and pivoting within it is exact. Kept out of line: the normal path
+    never calls it. Returns -1, or the column whose largest remaining entry is zero or not
+    finite (``m`` singular to working precision, or holding NaN).
+    """
+    n = x.shape[0]
+    scale = 0.0
+    for r in range(n):
+        for k in range(n):
+            scale = max(scale, abs(m[r, k]))
+    for c in range(c0, n):
+        best, at = abs(m[c, c]), c
+        for r in range(c + 1, n):
+            if abs(m[r, c]) > best:
+                best, at = abs(m[r, c]), r
+        if not (best > 1e-14 * scale and best < math.inf):  # also NaN
+            return c
+        if at != c:
+            for k in range(c, n):
+                m[c, k], m[at, k] = m[at, k], m[c, k]
+            x[c], x[at] = x[at], x[c]
+        piv = m[c, c]
+        for r in range(c + 1, n):
+            f = m[r, c] / piv
+            if f != 0.0:
+                for k in range(c, n):
+                    m[r, k] -= f * m[c, k]
+                x[r] -= f * x[c]
+    return -1
+
+
 @numba.njit(inline="always", **_NB)
 def _small_solve(m, x):
     """Solve ``m y = x`` by Gaussian elimination, in place: ``x`` becomes ``y``, ``m`` is
     overwritten.
 
-    No pivoting: the contact Jacobian ``I + D F`` (``D >= 0`` diagonal, ``F`` the symmetric
-    positive definite flexibility) has the pivots of ``I + D^1/2 F D^1/2``, each at least 1."""
+    Without pivoting while every pivot is at least :data:`PIVOT_FLOOR` and finite (always, for
+    a positive definite flexibility: two comparisons per column); from the first other pivot
+    on, with partial pivoting (:func:`_eliminate_pivoted`).
+
+    Returns
+    -------
+    int
+        -1 without pivoting, -2 with; ``c >= 0``: ``m`` is singular (or not finite) at column
+        ``c`` even with pivoting, and ``x`` is not the solution.
+    """
     n = x.shape[0]
+    status = -1
     for c in range(n):
         piv = m[c, c]
+        if not PIVOT_FLOOR <= piv < math.inf:  # also NaN
+            col = _eliminate_pivoted(m, x, c)
+            if col >= 0:
+                return col
+            status = -2
+            break
         for r in range(c + 1, n):
             f = m[r, c] / piv
             if f != 0.0:
@@ -579,6 +645,14 @@ def _small_solve(m, x):
         for k in range(c + 1, n):
             s -= m[c, k] * x[k]
         x[c] = s / m[c, c]
+    return status
+
+
+@numba.njit(**_NB)
+def small_solve(m, x):
+    """:func:`_small_solve` on its own, for checks: solves ``m y = x`` in place (``x``
+    becomes ``y``); returns -1 (no pivoting needed), -2 (pivoted) or the singular column."""
+    return _small_solve(m, x)
 
 
 @numba.njit(inline="always", **_NB)
@@ -595,33 +669,76 @@ def _compression(zfree, flex, z0row, p, out):
 
 
 @numba.njit(inline="always", **_NB)
-def _newton_contact(zfree, flex, hertz, z0row, p, tol, max_iter, resid, deriv, jac):
-    """Contact forces ``P = C_H max(0, zfree - Z0 - flex P)^(3/2)`` by Newton; iterations."""
+def _newton_system(zfree, flex, hertz, z0row, p, resid, deriv, jac):
+    """The Newton system at ``p``: residual ``P - C_H d^(3/2)``, its Jacobian ``I + D F``.
+
+    Returns the first wheel whose compression ``d`` is not finite, or -1."""
     nw = p.shape[0]
+    bad = -1
+    _compression(zfree, flex, z0row, p, resid)
+    for a in range(nw):
+        d = resid[a]
+        if d > 0.0:
+            sq = math.sqrt(d)
+            resid[a] = p[a] - hertz[a] * d * sq
+            deriv[a] = 1.5 * hertz[a] * sq
+        else:
+            if bad < 0 and not d <= 0.0:  # NaN
+                bad = a
+            resid[a] = p[a]
+            deriv[a] = 0.0
+    for a in range(nw):
+        for b in range(nw):
+            jac[a, b] = deriv[a] * flex[a, b]
+        jac[a, a] += 1.0
+    return bad
+
+
+@numba.njit(inline="always", **_NB)
+def _newton_contact(zfree, flex, hertz, z0row, p, tol, max_iter, resid, deriv, jac):
+    """Contact forces ``P = C_H max(0, zfree - Z0 - flex P)^(3/2)`` by Newton.
+
+    Returns ``(iterations, outcome, wheel, pivoted)``: the outcome one of ``NEWTON_*``, the
+    wheel it concerns on a failure (else -1), and how many steps needed the pivoted solve.
+    An infinite compression counts as not finite (``d > 0`` with ``d ** 1.5`` infinite makes
+    the step NaN, caught below).
+    """
+    nw = p.shape[0]
+    pivoted = 0
     for it in range(max_iter):
-        _compression(zfree, flex, z0row, p, resid)
-        for a in range(nw):
-            d = resid[a]
-            if d > 0.0:
-                sq = math.sqrt(d)
-                resid[a] = p[a] - hertz[a] * d * sq
-                deriv[a] = 1.5 * hertz[a] * sq
-            else:
-                resid[a] = p[a]
-                deriv[a] = 0.0
-        for a in range(nw):
-            for b in range(nw):
-                jac[a, b] = deriv[a] * flex[a, b]
-            jac[a, a] += 1.0
-        _small_solve(jac, resid)  # resid becomes the Newton step
+        bad = _newton_system(zfree, flex, hertz, z0row, p, resid, deriv, jac)
+        if bad >= 0:
+            return it + 1, NEWTON_BAD_COMPRESSION, bad, pivoted
+        status = _small_solve(jac, resid)  # resid becomes the Newton step
+        if status != -1:
+            if status >= 0:
+                return it + 1, NEWTON_SINGULAR, status, pivoted
+            pivoted += 1
         biggest = 0.0
         for a in range(nw):
-            p[a] -= resid[a]
-            if abs(resid[a]) > biggest:
-                biggest = abs(resid[a])
+            step = resid[a]
+            if not abs(step) < math.inf:  # inf or NaN: stop before it reaches the state
+                return it + 1, NEWTON_BAD_STEP, a, pivoted
+            p[a] -= step
+            if abs(step) > biggest:
+                biggest = abs(step)
         if biggest <= tol:
-            return it + 1, True
-    return max_iter, False
+            return it + 1, NEWTON_CONVERGED, -1, pivoted
+    return max_iter, NEWTON_NOT_CONVERGED, -1, pivoted
+
+
+@numba.njit(**_NB)
+def newton_contact(zfree, flex, hertz, z0, p, tol, max_iter):
+    """The contact Newton iteration alone, for checks: ``p`` [N] is updated in place.
+
+    Parameters: free compressions ``zfree`` [m], flexibility ``flex`` [m/N] (n, n), Hertz
+    constants [N/m^1.5], irregularity ``z0`` [m], start forces ``p`` [N], tolerance [N],
+    iteration limit. Returns ``(iterations, outcome, wheel, pivoted steps)`` as
+    :func:`_newton_contact`.
+    """
+    nw = p.shape[0]
+    return _newton_contact(zfree, flex, hertz, z0, p, tol, max_iter, np.empty(nw),
+                           np.empty(nw), np.empty((nw, nw)))
 
 
 # ----------------------------------------------------------------------------------------
@@ -771,8 +888,10 @@ def advance(step0, n_steps, scheme, rail, op, veh, contact, probes, st, records,
     """Advance the coupled system ``n_steps`` steps from step ``step0``; fill ``records``.
 
     Track vectors in ``st`` are stored transformed (see :mod:`railviz.solver.operators`).
-    ``stats`` receives: [0] contact iterations, [1] most iterations in a step, [2] steps with
-    a wheel off the rail, [3] steps not converged, [4] 1 if diverged, [5] that step.
+    ``stats`` (9 integers) receives: [0] contact iterations, [1] most iterations in a step,
+    [2] steps with a wheel off the rail, [3] steps not converged, [4] 1 if diverged, [5] that
+    step, [6] on a failed contact iteration its outcome (``NEWTON_*``, else 0), [7] the wheel it
+    concerns, [8] Newton steps that needed the pivoted solve.
     """
     dt, beta, gamma = scheme.dt, scheme.beta, scheme.gamma
     bdt2, gdt = beta * dt * dt, gamma * dt
@@ -821,13 +940,21 @@ def advance(step0, n_steps, scheme, rail, op, veh, contact, probes, st, records,
         _rail_at_wheels(rail, uq, sk, by_k, zr)
         _contact_setup(veh, ut_v, bdt2, av0, zr, zfree, flex)
         z0row = contact.z0[row]
-        iters, converged = _newton_contact(zfree, flex, contact.hertz, z0row, st.p,
-                                           scheme.tol * contact.p_ref, scheme.max_iter,
-                                           resid, deriv, jac)
+        iters, outcome, wheel, pivoted = _newton_contact(
+            zfree, flex, contact.hertz, z0row, st.p, scheme.tol * contact.p_ref,
+            scheme.max_iter, resid, deriv, jac)
         stats[0] += iters
         stats[1] = max(stats[1], iters)
-        if not converged:
+        stats[8] += pivoted
+        if outcome == NEWTON_NOT_CONVERGED:
             stats[3] += 1
+        elif outcome != NEWTON_CONVERGED:
+            # stop here: the step is not taken, so no NaN reaches the state
+            stats[4] = 1
+            stats[5] = row
+            stats[6] = outcome
+            stats[7] = wheel
+            return
         off = False
         for a in range(nw):
             if st.p[a] <= 0.0:
