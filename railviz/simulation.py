@@ -307,7 +307,7 @@ def _irregularity_along_paths(irregularity, x0, spacing, count):
     if along is None:
         rolled = spacing * np.arange(count)
         return _irregularity_under_wheels(irregularity, x0[None, :] + rolled[:, None], rolled)
-    z0 = np.asarray(along(x0, spacing, count), dtype=float)
+    z0 = np.array(along(x0, spacing, count), dtype=float)  # a copy: the run writes its row 0
     if not np.all(np.isfinite(z0)):
         raise ValueError("irregularity gave non-finite values under the wheels")
     return z0
@@ -891,6 +891,11 @@ def _prepare(vehicle, track, speed, irregularity, *, dt, n_modes, initial, filte
     train, track, speed, dt = plan.train, plan.track, plan.speed, plan.dt
     x0, n_steps, irregularity = plan.x0, plan.n_steps, plan.irregularity
     z0 = _irregularity_along_paths(irregularity, x0, speed * dt, n_steps + 1)
+    # The start state is kept per problem, keyed on Z0 under the wheels at the start: that row
+    # evaluated directly, as initial_state does, does not move with the speed (a chirp-z
+    # evaluation of the rows depends on their spacing in the last bits), so a change of speed
+    # finds it again.
+    z0[0] = _irregularity_under_wheels(irregularity, x0[None, :], np.zeros(1))[0]
     problem = solver.assemble(train, track, None, plan.gravity)
     integrator = solver.Integrator(dt, plan.settings)
     _check_conditioning(problem, integrator)

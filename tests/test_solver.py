@@ -404,6 +404,20 @@ def test_a_change_of_speed_reuses_the_kept_problem_and_start_without_changing_re
         np.testing.assert_array_equal(getattr(reused, name), getattr(fresh, name))
 
 
+def test_a_change_of_speed_finds_the_kept_start_state_of_a_random_profile(aln688, alcamo):
+    """The dashboard's default run at three speeds builds one start state: the profile under
+    the wheels at the start does not depend on the speed (its rows along the run are
+    evaluated with a spacing that does, in the last bits)."""
+    irr = railviz.irregularity.RandomProfile("fra6", seed=1)
+    solver.clear_caches()
+    problem = assemble(railviz.Train(vehicles=(aln688,)), alcamo)
+    for speed in (25.0, 26.389, 27.778):
+        railviz.simulate(aln688, alcamo, speed, irr)
+    assert assemble(railviz.Train(vehicles=(aln688,)), alcamo) is problem
+    starts = [k for k in problem._states._items if isinstance(k, tuple) and k[0] == "start"]
+    assert len(starts) == 1
+
+
 def test_kept_start_states_cannot_be_changed_by_a_caller(c62a, short_track):
     problem = assemble(railviz.Train(vehicles=(c62a,)), short_track)
     x = np.array([10.0, 12.4, 27.6, 30.0])
