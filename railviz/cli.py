@@ -26,6 +26,7 @@ from railviz._validation import without_file_content
 from railviz.app import _cli as app_cli
 from railviz.parameters import SPEED, field_info
 from railviz.sensitivity import _cli as sensitivity_cli
+from railviz.simulation import shortest_section
 from railviz.studies import _cli as study_cli
 from railviz.units import kmh_to_m_s, m_s_to_kmh
 
@@ -112,11 +113,15 @@ def _run_simulation(args):
     train = railviz.Train.of(vehicle, args.vehicles, args.spacing)
     observe = _observe_list(args.observe)
     fitted = ""
+    default_layout = args.start is None and args.stop is None
     if args.track_length is not None:
         track = track.replace(length=args.track_length, mode_count=None)
-    elif args.vehicles > 1:
-        # A whole train needs a longer section than the paper's: extend the preset by whole
-        # sleeper bays (same build-up) until every wheel passes the observation points.
+        if default_layout and observe is None and not args.fit_length:
+            _check_track_length(track, train, args)
+    if default_layout and (args.fit_length or (args.vehicles > 1 and args.track_length is None)):
+        # A whole train needs a longer section than the paper's: extend the preset (or, asked
+        # with --fit-length, the given section) by whole sleeper bays (same build-up) until
+        # every wheel passes the observation points.
         longer = railviz.fit_track(track, train, observe=observe)
         if longer.length != track.length:
             fitted = (f" (lengthened from {track.length:g} to {longer.length:g} m for every "
@@ -129,6 +134,19 @@ def _run_simulation(args):
         end_distance=args.end_distance,
     )
     return result, fitted
+
+
+def _check_track_length(track, train, args):
+    """Refuse a ``--track-length`` too short for every wheel to pass mid-track in the
+    measuring window (as ``simulate`` does), in the options' words."""
+    need = shortest_section(track, train, args.end_distance or None)
+    if track.length < need - 1e-9:
+        longer = railviz.fit_track(track, train, args.end_distance or None)
+        raise CliError(
+            f"--track-length must be >= {need:.4g} m for every wheel of {train.name} to pass "
+            f"mid-track inside the measuring window [m], got {args.track_length!r}; add "
+            f"--fit-length to lengthen the section by whole sleeper bays (to {longer.length:g} "
+            f"m), or give --start/--stop or --observe to run it as it is")
 
 
 def _cmd_simulate(args) -> int:
@@ -239,6 +257,11 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--track", default="alcamo-marsala", help=f"track preset {presets.track_names()}")
     sim.add_argument("--track-length", type=argtypes.track_length, default=None,
                      help=f"override the track section's length l [m], {_LENGTH.range_text}")
+    sim.add_argument("--fit-length", action="store_true",
+                     help="lengthen the section by whole sleeper bays (same build-up) if it is "
+                          "too short for every wheel to pass the observation points inside "
+                          "the measuring window; a preset at its own length is lengthened so "
+                          "anyway, a --track-length too short is refused without this")
     sim.add_argument("--speed-kmh", type=float, default=90.0,
                      help=f"running speed V [km/h], {_SPEED_KMH.range_text}")
     sim.add_argument("--irregularity", default="none",

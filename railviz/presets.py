@@ -44,6 +44,7 @@ __all__ = [
     "describe",
     "derived",
     "table_4_levels",
+    "is_preset_length",
     "UNITS",
 ]
 
@@ -327,6 +328,27 @@ def vehicle(name: str) -> Vehicle:
 def track(name: str) -> Track:
     """Track preset by name (case and ``-``/``_`` insensitive)."""
     return _lookup(_TRACKS, name, "track")
+
+
+def is_preset_length(track: Track) -> bool:
+    """True if a section is a track preset's at that preset's own length.
+
+    The presets' lengths are those of the sources' sections (64.35 m, 30 m), which
+    :func:`railviz.simulate` lengthens by whole sleeper bays when a train needs more; a length
+    set by the user (``replace(length=...)``, a track made by hand) is run as given.
+
+    Parameters
+    ----------
+    track : Track
+        The section; its ``name`` is compared with the presets' (exactly, as the presets return
+        it) and its ``length`` [m] with that preset's, whatever else was changed.
+
+    Returns
+    -------
+    bool
+    """
+    preset = _TRACKS.get(track.name)
+    return preset is not None and track.length == preset.length
 
 
 def get(name: str) -> Vehicle | Track:

@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from railviz import newmark, solver
+from railviz import newmark, presets, solver
 from threadpoolctl import ThreadpoolController
 
 from railviz._validation import (
@@ -56,7 +56,7 @@ from railviz.vehicle import STANDARD_GRAVITY, as_train
 
 # SimulationDivergedError (railviz.solver) is importable from here too.
 __all__ = [
-    "simulate", "max_time_step", "run_layout", "fit_track",
+    "simulate", "max_time_step", "run_layout", "fit_track", "shortest_section",
     "initial_state", "measuring_window", "check_run", "run_memory", "RunPlan",
     "band_time_step", "default_time_step", "default_filter_cutoff",
 ]
@@ -351,6 +351,50 @@ def _resolve_wheel_defects(irregularity, train):
     return CombinedIrregularity(components=tuple(resolved))
 
 
+def _reach(track: Track, train, clearance, lead):
+    """(end distance, lead, reach) of :func:`fit_track`: the reach is the wheel span plus the
+    lead and the end distance [m]."""
+    e = (solver.end_distance(track) if clearance is None
+         else check_positive("clearance", clearance, "m"))
+    e = max(e, track.sleeper_spacing)
+    lead = e if lead is None else check_in_range("lead", lead, 0.0, 1e4, "m")
+    return e, lead, train.wheel_span + lead + e
+
+
+def shortest_section(track: Track, vehicle, clearance: float | None = None, *,
+                     lead: float | None = None, observe=None) -> float:
+    """The shortest length of the section on which the whole train passes the observation
+    points inside the measuring window [m] (:func:`fit_track`'s condition).
+
+    ``2 (wheel span + lead + clearance)`` for the default observation point, mid-length;
+    ``max(observe) + wheel span + lead + clearance`` for given points. :func:`fit_track`
+    rounds it up to whole sleeper bays.
+
+    Parameters
+    ----------
+    track : Track
+    vehicle : Vehicle or Train
+    clearance, lead, observe
+        As in :func:`fit_track` ([m]).
+
+    Returns
+    -------
+    float
+        [m].
+    """
+    train = as_train(vehicle)
+    e, lead, reach = _reach(track, train, clearance, lead)
+    if observe is None:
+        return 2.0 * reach
+    xs = [float(x) for x in np.atleast_1d(observe)]
+    if min(xs) < reach:
+        raise ValueError(
+            f"observe positions must be >= {reach:g} m (wheel span {train.wheel_span:g} m + "
+            f"lead {lead:g} m + clearance {e:g} m) for the whole train to pass them, "
+            f"got {min(xs)!r}")
+    return max(xs) + reach
+
+
 def fit_track(track: Track, vehicle, clearance: float | None = None, *,
               lead: float | None = None, observe=None) -> Track:
     """The track section lengthened, if needed, so that the whole train passes the observation
@@ -381,22 +425,7 @@ def fit_track(track: Track, vehicle, clearance: float | None = None, *,
     -------
     Track
     """
-    train = as_train(vehicle)
-    e = (solver.end_distance(track) if clearance is None
-         else check_positive("clearance", clearance, "m"))
-    e = max(e, track.sleeper_spacing)
-    lead = e if lead is None else check_in_range("lead", lead, 0.0, 1e4, "m")
-    reach = train.wheel_span + lead + e
-    if observe is None:
-        need = 2.0 * reach
-    else:
-        xs = [float(x) for x in np.atleast_1d(observe)]
-        if min(xs) < reach:
-            raise ValueError(
-                f"observe positions must be >= {reach:g} m (wheel span {train.wheel_span:g} m + "
-                f"lead {lead:g} m + clearance {e:g} m) for the whole train to pass them, "
-                f"got {min(xs)!r}")
-        need = max(xs) + reach
+    need = shortest_section(track, vehicle, clearance, lead=lead, observe=observe)
     if track.length >= need - 1e-9:
         return track
     n_bays = int(math.ceil(need / track.sleeper_spacing - 1e-9))
@@ -405,6 +434,36 @@ def fit_track(track: Track, vehicle, clearance: float | None = None, *,
     if track.mode_count is not None:
         modes = int(round(track.mode_count * length / track.length))
     return track.replace(length=length, mode_count=modes, sleeper_count=None)
+
+
+def _section_for_run(track: Track, train, fit_length, observe, end_distance):
+    """The section a run with the default start and stop uses, and the length it had if it
+    was lengthened (see ``fit_length`` of :func:`simulate`)."""
+    if fit_length not in (None, True, False):
+        raise ValueError(f"fit_length must be None, True or False, got {fit_length!r}")
+    clearance = end_distance or None
+    if fit_length is True:
+        fitted = fit_track(track, train, clearance, observe=observe)
+    elif observe is not None:
+        return track, None  # every wheel must pass the points: checked with the layout
+    elif fit_length is None and presets.is_preset_length(track) and _fits(train, track):
+        # A preset's section is its source's: lengthened by whole bays with the same build-up
+        # until every wheel passes mid-track, with lead-in and lead-out, in the window (a
+        # train that does not even fit on it is refused by the layout, as before).
+        fitted = fit_track(track, train, clearance)
+    else:
+        need = shortest_section(track, train, clearance)
+        if _fits(train, track) and track.length < need - 1e-9:
+            e, lead, _ = _reach(track, train, clearance, None)
+            longer = fit_track(track, train, clearance)
+            raise ValueError(
+                f"length must be >= {need:.4g} m for every wheel of {train.name} to pass "
+                f"mid-track inside the measuring window (2 x (wheel span "
+                f"{train.wheel_span:.4g} m + lead {lead:.4g} m + end distance {e:.4g} m)) [m], "
+                f"got {track.length!r}; fit_length=True lengthens the section by whole "
+                f"sleeper bays (to {longer.length:g} m), start/stop or observe run it as it is")
+        return track, None
+    return fitted, (None if fitted is track else track.length)
 
 
 def measuring_window(positions: np.ndarray, length: float, distance: float):
@@ -682,13 +741,13 @@ def check_run(vehicle, track: Track, speed: float, irregularity=None, *,
               filter_cutoff: float | str | None = "auto", gravity: float = STANDARD_GRAVITY,
               settings: newmark.NewmarkSettings | None = None, observe=None,
               start: float | None = None, stop: float | None = None,
-              end_distance: float | None = None) -> RunPlan:
+              end_distance: float | None = None, fit_length: bool | None = None) -> RunPlan:
     """Check a run's inputs as :func:`simulate` does, without running it.
 
-    Same parameters as :func:`simulate`. Also lays out the run: with the default observation
-    point and layout, a section too short for the whole train to pass mid-track inside the
-    measuring window is lengthened (``RunPlan.lengthened``); every wheel must pass every
-    observation point. Chooses the time step and the filter's cut-off when they are not given
+    Same parameters as :func:`simulate`. Also lays out the run: with the default layout, a
+    section too short for the whole train to pass mid-track inside the measuring window is
+    lengthened (``RunPlan.lengthened``) or refused as ``fit_length`` says; every wheel must
+    pass every observation point. Chooses the time step and the filter's cut-off when they are not given
     (:func:`default_time_step`, :func:`default_filter_cutoff`). Checks the ranges, the time step
     against :func:`max_time_step`, that the train fits on the track, the step count and memory limits
     (:data:`MAX_STEPS`, :data:`MAX_RUN_MEMORY`), the wheels of wheel flats and that the
@@ -730,12 +789,8 @@ def check_run(vehicle, track: Track, speed: float, irregularity=None, *,
         end_distance = check_in_range("end_distance", end_distance, 0.0, 0.5 * track.length,
                                       "m")
     lengthened = None
-    if observe is None and start is None and stop is None and _fits(train, track):
-        # The run itself makes the section long enough for every wheel to pass mid-track,
-        # with lead-in and lead-out, inside the measuring window.
-        fitted = fit_track(track, train, end_distance or None)
-        if fitted is not track:
-            lengthened, track = track.length, fitted
+    if start is None and stop is None:
+        track, lengthened = _section_for_run(track, train, fit_length, observe, end_distance)
     x0, n_steps, duration = run_layout(train, track, speed, dt, start=start, stop=stop)
     if n_steps < 2:
         raise ValueError(f"dt must be well below the run's duration, got {dt!r} [s]")
@@ -786,6 +841,7 @@ def simulate(
     start: float | None = None,
     stop: float | None = None,
     end_distance: float | None = None,
+    fit_length: bool | None = None,
 ) -> Result:
     """Run a vehicle (or a train) over a track at constant speed.
 
@@ -837,6 +893,17 @@ def simulate(
         Least distance of every wheel from the rail ends in the measuring window of the
         maxima [m]; default :func:`railviz.solver.end_distance` (``2 pi`` characteristic
         lengths of the track).
+    fit_length : bool or None, optional
+        What a run with the default start and stop does with a section too short for every
+        wheel to pass mid-track (or the ``observe`` points) from a lead-in before to a lead-out
+        after it, inside the measuring window (:func:`shortest_section`). ``None`` (default):
+        a track preset's section at the preset's own length (the source's section,
+        :func:`railviz.presets.is_preset_length`) is lengthened by whole sleeper bays with the
+        same build-up (:func:`fit_track`; ``Result.description["track"]`` says so); a length
+        you set is run as given, and refused with a ``ValueError`` naming the shortest length
+        that works when it is too short for mid-track. ``True``: any section is lengthened so
+        (also for ``observe`` points). ``False``: no section is lengthened; one too short is
+        refused.
 
     Returns
     -------
@@ -857,7 +924,7 @@ def simulate(
             vehicle, track, speed, irregularity, dt=dt, n_modes=n_modes, initial=initial,
             filter_cutoff=filter_cutoff, gravity=gravity, callback=callback,
             settings=settings, observe=observe, start=start, stop=stop,
-            end_distance=end_distance)
+            end_distance=end_distance, fit_length=fit_length)
         bar = None
         if progress:
             from tqdm.auto import tqdm  # only with a progress bar (tqdm.auto probes for Jupyter)
@@ -879,7 +946,7 @@ def simulate(
 
 
 def _prepare(vehicle, track, speed, irregularity, *, dt, n_modes, initial, filter_cutoff,
-             gravity, callback, settings, observe, start, stop, end_distance):
+             gravity, callback, settings, observe, start, stop, end_distance, fit_length):
     """Check the inputs, lay out the run, assemble the problem and its start state."""
     t_start = _time.perf_counter()
     if callback is not None and not callable(callback):
@@ -887,7 +954,7 @@ def _prepare(vehicle, track, speed, irregularity, *, dt, n_modes, initial, filte
     plan = check_run(vehicle, track, speed, irregularity, dt=dt, n_modes=n_modes,
                      initial=initial, filter_cutoff=filter_cutoff, gravity=gravity,
                      settings=settings, observe=observe, start=start, stop=stop,
-                     end_distance=end_distance)
+                     end_distance=end_distance, fit_length=fit_length)
     train, track, speed, dt = plan.train, plan.track, plan.speed, plan.dt
     x0, n_steps, irregularity = plan.x0, plan.n_steps, plan.irregularity
     z0 = _irregularity_along_paths(irregularity, x0, speed * dt, n_steps + 1)
@@ -983,7 +1050,9 @@ def _result(run, points, integrator, rec, options) -> Result:
             "vehicle": train.name,
             "track": track.name if options["lengthened"] is None else (
                 f"{track.name} (lengthened from {options['lengthened']:g} to {track.length:g} m "
-                f"for every wheel to pass mid-track in the measuring window)"),
+                f"for every wheel to pass "
+                f"{'the observation points' if options['observe_given'] else 'mid-track'} in "
+                f"the measuring window)"),
             "irregularity": describe() if callable(describe) else (
                 "none" if irregularity is None else type(irregularity).__name__),
             "initial": options["initial"],

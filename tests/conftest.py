@@ -5,7 +5,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-from railviz import presets  # noqa: E402
+from railviz import fit_track, presets  # noqa: E402
 
 
 @pytest.fixture(scope="session")
@@ -22,3 +22,11 @@ def alcamo():
 def short_track():
     """A 24 m section of the Alcamo-Marsala track with fewer modes: fast runs for C62A."""
     return presets.track("alcamo-marsala").replace(length=24.05, mode_count=74)
+
+
+@pytest.fixture(scope="session")
+def short_section(short_track):
+    """The 24 m section lengthened by whole bays for the C62A (38.35 m, 118 modes): the
+    shortest on which its every wheel passes mid-track inside the measuring window, so that a
+    run with the default layout takes it as it is (a length you set is not lengthened)."""
+    return fit_track(short_track, presets.vehicle("C62A"))

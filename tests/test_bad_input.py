@@ -88,7 +88,8 @@ def test_wheel_flat_takes_the_vehicles_radius(aln688, alcamo):
     flat = WheelFlat(depth=2e-4, length=0.06, wheel=2)
     with pytest.raises(ValueError, match="wheel_radius of the wheel flat is not set"):
         flat.deviation([1.0], [1.0], 2)
-    res = railviz.simulate(aln688, alcamo.replace(length=30.0, mode_count=None), 25.0, flat)
+    res = railviz.simulate(aln688, alcamo.replace(length=30.0, mode_count=None), 25.0, flat,
+                           fit_length=True)
     assert f"radius {aln688.wheel_radius:g} m" in res.description["irregularity"]
     # a flat deeper than its length allows on this wheel is caught once the radius is known
     with pytest.raises(ValueError, match="depth must be <="):
@@ -102,4 +103,5 @@ def test_wheel_flat_on_missing_wheel_or_wrong_radius(aln688, alcamo):
 
     with pytest.warns(RailvizWarning, match="differs from wheel 0's rolling radius"):
         railviz.simulate(aln688, alcamo.replace(length=30.0, mode_count=None), 25.0,
-                         WheelFlat(depth=2e-4, length=0.06, wheel=0, wheel_radius=0.6))
+                         WheelFlat(depth=2e-4, length=0.06, wheel=0, wheel_radius=0.6),
+                         fit_length=True)

@@ -52,6 +52,10 @@ def test_defects_and_profile_and_train(tmp_path, capsys):
         (["--start", "nan"], "--start must be finite [m], got nan"),
         (["--vehicles", "2", "--spacing", "1"], "--spacing must be > 18.4 m"),
         (["--observe", "1e9"], "--observe must hold positions in (0, 64.35) m"),
+        # a length you set is run as given: one too short for mid-track is refused, naming
+        # the shortest that works (2 x (18.4 + 2 x 3.846) m) and the option that lengthens it
+        (["--track", "uic60-rigid-sand", "--track-length", "40.2"],
+         "--track-length must be >= 52.18 m for every wheel of ALn688 to pass mid-track"),
     ],
 )
 def test_bad_input_one_line_status_2_no_file(tmp_path, argv, fragment):
@@ -136,3 +140,10 @@ def test_one_spelling_for_each_option_across_commands():
     for name in visible:
         assert name.replace("--n-", "--") == name or name.replace("--n-", "--") not in visible
     assert not visible & {"--n-modes", "--quiet", "--n-jobs", "--num-samples"}
+
+
+def test_fit_length_lengthens_a_given_track_length(capsys):
+    code = main(["simulate", "--track", "uic60-rigid-sand", "--track-length", "40.2",
+                 "--fit-length", "--quiet", "--speed-kmh", "108"])
+    assert code == 0
+    assert "(lengthened from 40.2 to 52.2 m" in capsys.readouterr().out

@@ -12,7 +12,8 @@ def test_simulate_csv_is_readable_by_others(tmp_path):
     old = os.umask(0o022)
     try:
         out = tmp_path / "run.csv"
-        status = main(["simulate", "--track-length", "30", "--speed-kmh", "120", "--quiet",
+        status = main(["simulate", "--track-length", "30", "--fit-length", "--speed-kmh", "120",
+                       "--quiet",
                        "--out", str(out)])
     finally:
         os.umask(old)

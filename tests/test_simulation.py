@@ -90,13 +90,14 @@ def test_kernel_matches_dense_newmark_with_contact(aln688, alcamo, layout):
     assert res.report.steps_with_loss_of_contact > 0  # the first steps fall onto the rail
 
 
-def test_kernel_second_order_in_time(c62a, short_track):
+def test_kernel_second_order_in_time(c62a, short_section):
     """Errors fall four-fold per halving of dt (modes resolved by every dt tried)."""
     irr = SineProfile(2e-3, 3.0)
     coarse_dt, n_compare = 1.6e-4, 600  # compare on the coarsest grid, first 0.096 s
     runs = []
     for dt in (1.6e-4, 8e-5, 4e-5, 2e-5):
-        r = railviz.simulate(c62a, short_track, 20.0, irr, dt=dt, n_modes=20, filter_cutoff=None)
+        r = railviz.simulate(c62a, short_section, 20.0, irr, dt=dt, n_modes=20,
+                             filter_cutoff=None)
         runs.append(r.contact_force[:: int(round(coarse_dt / dt)), 0][:n_compare])
     errors = [np.max(np.abs(run - runs[-1])) for run in runs[:-1]]
     ratios = np.array(errors[:-1]) / np.array(errors[1:])
@@ -136,6 +137,51 @@ def test_fit_track_holds_a_train(aln688, alcamo):
     assert longer.n_modes / longer.length == pytest.approx(alcamo.n_modes / alcamo.length, rel=0.01)
 
 
+def test_a_given_length_too_short_for_mid_track_is_refused_with_the_shortest(aln688):
+    """A length you set is run as given; too short, it is refused with the shortest length
+    that works: 2 (wheel span + lead + end distance), both 2 pi characteristic lengths."""
+    preset = presets.track("uic60-rigid-sand")
+    e = railviz.solver.end_distance(preset)
+    need = 2.0 * (aln688.wheel_span + 2.0 * e)
+    assert railviz.simulation.shortest_section(preset, aln688) == pytest.approx(need)
+    bays = math.ceil(need / preset.sleeper_spacing)          # 87 bays of 0.6 m: 52.2 m
+    for length in (40.2, (bays - 1) * preset.sleeper_spacing):
+        with pytest.raises(ValueError, match=rf"length must be >= {need:.4g} m for every wheel "
+                                             rf"of ALn688 .* got {length!r}; fit_length=True"):
+            railviz.simulation.check_run(aln688, preset.replace(length=length), 25.0)
+    enough = preset.replace(length=bays * preset.sleeper_spacing)
+    plan = railviz.simulation.check_run(aln688, enough, 25.0)
+    assert plan.lengthened is None and plan.track is enough
+    # asked for, any section is lengthened to that whole number of bays
+    plan = railviz.simulation.check_run(aln688, preset.replace(length=40.2), 25.0,
+                                        fit_length=True)
+    assert plan.lengthened == 40.2 and plan.track.length == pytest.approx(enough.length)
+    # start/stop run a short section as it is
+    plan = railviz.simulation.check_run(aln688, preset.replace(length=40.2), 25.0, start=20.0)
+    assert plan.track.length == 40.2
+
+
+def test_a_preset_at_its_own_length_is_lengthened_unless_told_not_to(aln688):
+    preset = presets.track("uic60-rigid-sand")                # 30 m, the paper's section
+    softer = preset.replace(rail_pad_stiffness=0.5 * preset.rail_pad_stiffness)  # dashboard
+    assert presets.is_preset_length(preset) and presets.is_preset_length(softer)
+    assert not presets.is_preset_length(preset.replace(length=40.2))
+    assert not presets.is_preset_length(preset.replace(name="my section"))
+    for track in (preset, softer):
+        plan = railviz.simulation.check_run(aln688, track, 25.0)
+        assert plan.lengthened == 30.0 and plan.track == railviz.fit_track(track, aln688)
+    with pytest.raises(ValueError, match=r"length must be >= .* got 30.0"):
+        railviz.simulation.check_run(aln688, preset, 25.0, fit_length=False)
+    with pytest.raises(ValueError, match=r"fit_length must be None, True or False"):
+        railviz.simulation.check_run(aln688, preset, 25.0, fit_length="yes")
+    # a train that does not fit on the section at all is refused; asked for, it is fitted
+    train = railviz.Train.of(aln688, 3)
+    with pytest.raises(ValueError, match=r"track length must be > .* to hold the train"):
+        railviz.simulation.check_run(train, preset, 25.0)
+    plan = railviz.simulation.check_run(train, preset, 25.0, fit_length=True)
+    assert plan.track == railviz.fit_track(preset, train) and plan.lengthened == 30.0
+
+
 def test_slow_vehicle_matches_winkler_beam(c62a):
     """Rail deflection at mid-track under a slowly moving vehicle vs Hetenyi's closed form."""
     kp, kb, kf, ls = 60e6, 60e6, 30e6, 0.6
@@ -168,19 +214,19 @@ def test_slow_vehicle_matches_winkler_beam(c62a):
 
 # --- Convergence -----------------------------------------------------------------------------
 
-def test_halving_dt_changes_peak_force_by_under_one_percent(c62a, short_track):
+def test_halving_dt_changes_peak_force_by_under_one_percent(c62a, short_section):
     irr = RandomProfile("fra6", seed=3)
-    peaks = [railviz.simulate(c62a, short_track, 30.0, irr, dt=dt).contact_force.max()
+    peaks = [railviz.simulate(c62a, short_section, 30.0, irr, dt=dt).contact_force.max()
              for dt in (1e-4, 5e-5)]
     assert abs(peaks[0] / peaks[1] - 1) < 0.01
 
 
-def test_more_modes_converge(c62a, short_track):
+def test_more_modes_converge(c62a, short_section):
     dip = DippedJoint(depth=1.5e-3, length=0.6, position=12.0)
     peaks = []
-    ns = short_track.length / short_track.sleeper_spacing
+    ns = short_section.length / short_section.sleeper_spacing
     for k in (int(ns), int(2 * ns), int(3 * ns)):
-        r = railviz.simulate(c62a, short_track, 30.0, dip, n_modes=k)
+        r = railviz.simulate(c62a, short_section, 30.0, dip, n_modes=k)
         peaks.append(r.contact_force.max())
     d1, d2 = abs(peaks[1] - peaks[0]), abs(peaks[2] - peaks[1])
     assert d2 < d1
@@ -199,13 +245,13 @@ def test_filtered_rail_acceleration_converges_in_modes(c62a, short_track):
 
 # --- Contact ---------------------------------------------------------------------------------
 
-def test_zero_force_while_off_the_rail(c62a, short_track):
+def test_zero_force_while_off_the_rail(c62a, short_section):
     dip = DippedJoint(depth=4e-3, length=0.5, position=12.0)
-    r = railviz.simulate(c62a, short_track, 40.0, dip)
+    r = railviz.simulate(c62a, short_section, 40.0, dip)
     assert r.report.steps_with_loss_of_contact > 0
     assert r.report.converged
     # Hertz's law with the detachment rule holds at every step, as solved
-    hertz = short_track.contact_constant(c62a.wheel_radius)
+    hertz = short_section.contact_constant(c62a.wheel_radius)
     d = r.contact_compression
     np.testing.assert_allclose(r.contact_force, hertz * np.maximum(d, 0) ** 1.5,
                                rtol=1e-8, atol=1e-7 * r.static_wheel_load)
@@ -286,10 +332,10 @@ def test_result_maxima_and_dataframe(aln688, alcamo):
     assert 0.1 * r.static_wheel_load < m["rail_sleeper_force_N"] < r.static_wheel_load
 
 
-def test_same_seed_same_result(c62a, short_track):
-    a = railviz.simulate(c62a, short_track, 30.0, RandomProfile("fra5", seed=7))
-    b = railviz.simulate(c62a, short_track, 30.0, RandomProfile("fra5", seed=7))
-    c = railviz.simulate(c62a, short_track, 30.0, RandomProfile("fra5", seed=8))
+def test_same_seed_same_result(c62a, short_section):
+    a = railviz.simulate(c62a, short_section, 30.0, RandomProfile("fra5", seed=7))
+    b = railviz.simulate(c62a, short_section, 30.0, RandomProfile("fra5", seed=7))
+    c = railviz.simulate(c62a, short_section, 30.0, RandomProfile("fra5", seed=8))
     np.testing.assert_array_equal(a.contact_force, b.contact_force)
     assert not np.array_equal(a.contact_force, c.contact_force)
 

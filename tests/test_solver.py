@@ -297,10 +297,10 @@ def test_singular_vehicle_is_refused_before_the_run(aln688, alcamo):
         railviz.simulate(stiff, alcamo, 25.0)
 
 
-def test_diverging_run_raises_with_a_cause(c62a, short_track):
+def test_diverging_run_raises_with_a_cause(c62a, short_section):
     with pytest.raises(railviz.SimulationDivergedError,
                        match=r"non-finite values at t = .*likely cause: beta = 0 < 1/4"):
-        railviz.simulate(c62a, short_track, 20.0, settings=NewmarkSettings(beta=0.0))
+        railviz.simulate(c62a, short_section, 20.0, settings=NewmarkSettings(beta=0.0))
 
 
 def test_kernel_releases_the_interpreter_and_is_cached():
@@ -309,7 +309,7 @@ def test_kernel_releases_the_interpreter_and_is_cached():
         assert fn._cache is not None and type(fn._cache).__name__ == "FunctionCache"
 
 
-def test_run_is_chunked_for_interrupts_without_progress_bar(c62a, short_track, monkeypatch):
+def test_run_is_chunked_for_interrupts_without_progress_bar(c62a, short_section, monkeypatch):
     from railviz.solver import integrator
 
     monkeypatch.setattr(integrator, "CHUNK_STEPS", 500)
@@ -321,7 +321,7 @@ def test_run_is_chunked_for_interrupts_without_progress_bar(c62a, short_track, m
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        railviz.simulate(c62a, short_track, 20.0, n_modes=40, callback=stop_early)
+        railviz.simulate(c62a, short_section, 20.0, n_modes=40, callback=stop_early)
     assert len(calls) == 2 and calls[0] < calls[1] < 1.0
 
 
@@ -385,20 +385,20 @@ def test_static_solve_is_exact_to_rounding(aln688, alcamo):
 
 
 def test_a_change_of_speed_reuses_the_kept_problem_and_start_without_changing_results(
-        c62a, short_track):
+        c62a, short_section):
     irr = railviz.irregularity.RandomProfile("fra6", seed=3)
     solver.clear_caches()
-    railviz.simulate(c62a, short_track, 20.0, irr)  # keeps the problem and its start state
+    railviz.simulate(c62a, short_section, 20.0, irr)  # keeps the problem and its start state
     train = railviz.Train(vehicles=(c62a,))
-    kept = assemble(train, short_track)
-    assert assemble(train, short_track) is kept
-    assert assemble(train, short_track.replace(rail_pad_stiffness=2e8)) is not kept
+    kept = assemble(train, short_section)
+    assert assemble(train, short_section) is kept
+    assert assemble(train, short_section.replace(rail_pad_stiffness=2e8)) is not kept
     states = len(kept._states)
-    reused = railviz.simulate(c62a, short_track, 22.0, irr)
+    reused = railviz.simulate(c62a, short_section, 22.0, irr)
     assert len(kept._states) == states  # the start state and reference were kept
     solver.clear_caches()
-    fresh = railviz.simulate(c62a, short_track, 22.0, irr)
-    assert assemble(train, short_track) is not kept
+    fresh = railviz.simulate(c62a, short_section, 22.0, irr)
+    assert assemble(train, short_section) is not kept
     for name in ("contact_force", "wheel_acceleration_raw", "rail_acceleration_raw",
                  "rail_sleeper_force", "rail_sleeper_force_quasi_static"):
         np.testing.assert_array_equal(getattr(reused, name), getattr(fresh, name))

@@ -74,7 +74,8 @@ def test_deviation_along_refuses_bad_input():
 def test_run_records_the_profile_under_every_wheel():
     track = presets.track("alcamo-marsala").replace(length=32.5, mode_count=100)
     profile = RandomProfile("fra6", seed=1)
-    res = railviz.simulate(presets.vehicle("ALn688"), track, 25.0, profile, filter_cutoff=None)
+    res = railviz.simulate(presets.vehicle("ALn688"), track, 25.0, profile, filter_cutoff=None,
+                           fit_length=True)
     for j in range(4):
         x = res.wheel_position[:, j]
         ref = profile.deviation(x, x - x[0], j)

@@ -224,7 +224,7 @@ def test_toml_round_trip(paper):
                                                                         "paper")
     # objects (not presets) are written out in full and come back equal
     custom = Case(presets.vehicle("C62A").replace(secondary_stiffness=1e6),
-                  presets.track("uic60-rigid-sand").replace(length=24.0), 12.5,
+                  presets.track("uic60-rigid-sand").replace(length=36.6), 12.5,
                   [RandomProfile("fra4", seed=2, n_frequencies=300),
                    DippedJoint(0.001, 0.3, 12.0)], n_modes=80, spacing=None,
                   initial="rest", filter_cutoff=300.0)

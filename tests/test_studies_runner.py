@@ -328,7 +328,7 @@ def test_study_command_prints_a_cases_warning_once_on_one_line(tmp_path):
     # a real simulation in loky workers: a wheel flat whose radius is not the wheel's warns
     toml = tmp_path / "w.toml"
     toml.write_text(
-        '[defaults]\nvehicle = "C62A"\ntrack = { preset = "uic60-rigid-sand", length = 20.0 }\n'
+        '[defaults]\nvehicle = "C62A"\ntrack = { preset = "uic60-rigid-sand", length = 36.6 }\n'
         'irregularity = { kind = "wheel_flat", depth = 0.0002, length = 0.05, '
         "wheel_radius = 0.3 }\nn_modes = 40\n[grid]\nspeed_kmh = [40, 50]\n")
     proc = subprocess.run(

@@ -80,16 +80,16 @@ def test_smooth_rail_and_long_waves_keep_the_defaults():
     assert default_filter_cutoff(Corrugation(0.5, 1e-6), 30.0, 1e-4) == 500.0  # 60 Hz
 
 
-def test_explicit_step_beyond_the_band_runs_with_a_note(short_track):
+def test_explicit_step_beyond_the_band_runs_with_a_note(short_section):
     # stable (below the modes' limit) but 5 steps a period of 2 kHz: a one-line note says so
-    res = railviz.simulate(C62A, short_track, 20.0, Corrugation(0.01, 2e-6), dt=1e-4,
+    res = railviz.simulate(C62A, short_section, 20.0, Corrugation(0.01, 2e-6), dt=1e-4,
                            filter_cutoff=500.0)
     notes = [n for n in res.description["resolution"] if "dt = 0.0001 s" in n]
     assert len(notes) == 1 and "\n" not in notes[0]
     for words in ("10 mm", "72 km/h", "2000 Hz", "needs 10", "use dt <= 5e-05 s"):
         assert words in notes[0], notes[0]
     # by default the step and the filter follow the band: nothing to note about them
-    auto = railviz.simulate(C62A, short_track, 20.0, Corrugation(0.01, 2e-6))
+    auto = railviz.simulate(C62A, short_section, 20.0, Corrugation(0.01, 2e-6))
     assert auto.report.dt == pytest.approx(5e-5)
     assert auto.filter_cutoff == pytest.approx(3000.0)
     assert not [n for n in auto.description["resolution"] if "dt =" in n or "filter" in n]
@@ -105,13 +105,13 @@ def test_unstable_step_and_bad_filter_are_refused():
 
 def test_cli_default_step_follows_the_corrugation(capsys):
     code = main(["simulate", "--vehicle", "C62A", "--track", "alcamo-marsala", "--track-length",
-                 "24.05", "--modes", "74", "--speed-kmh", "72", "--corrugation",
+                 "38.35", "--modes", "118", "--speed-kmh", "72", "--corrugation",
                  "wavelength=0.01,depth=2e-6", "--quiet"])
     assert code == 0
     out = capsys.readouterr().out
     assert "dt = 5e-05 s" in out and "note: " not in out.replace("rail mode", "")
     code = main(["simulate", "--vehicle", "C62A", "--track", "alcamo-marsala", "--track-length",
-                 "24.05", "--modes", "74", "--speed-kmh", "72", "--corrugation",
+                 "38.35", "--modes", "118", "--speed-kmh", "72", "--corrugation",
                  "wavelength=0.01,depth=2e-6", "--dt", "1e-4", "--quiet"])
     assert code == 0
     notes = [line for line in capsys.readouterr().out.splitlines() if "note:" in line]
@@ -124,7 +124,7 @@ def test_cli_default_step_follows_the_corrugation(capsys):
 def test_study_tells_which_cases_cannot_resolve_their_band(tmp_path, capsys, monkeypatch):
     # two cases of a study file: the step left to the default (it follows the 10 mm
     # corrugation: nothing to say), and dt = 1e-4 s given (one note line after the run)
-    track = '{ preset = "alcamo-marsala", length = 24.05, mode_count = 74 }'
+    track = '{ preset = "alcamo-marsala", length = 38.35, mode_count = 118 }'
     corrugation = '{ kind = "corrugation", wavelength = 0.01, depth = 2e-6 }'
     case = f'[[case]]\nvehicle = "C62A"\ntrack = {track}\nspeed = 20.0\nirregularity = {corrugation}\n'
     monkeypatch.chdir(tmp_path)

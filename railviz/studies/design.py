@@ -339,8 +339,9 @@ def paper_factorial(
     initial : str, optional
         Initial state (``"static"`` equilibrium).
     track_changes : mapping, optional
-        Parameters changed on all four tracks (e.g. ``{"length": 20.0}`` for a quick run); the
-        tracks are then :class:`~railviz.Track` objects, labels stay the preset names.
+        Parameters changed on all four tracks (e.g. ``{"ballast_stiffness": 1.2e8}``); the
+        tracks are then :class:`~railviz.Track` objects, labels stay the preset names. A
+        ``length`` set so is run as given: one too short for mid-track is refused.
     vehicles, speeds_kmh : sequence, optional
         Subsets for quick runs; the defaults are the paper's.
 
