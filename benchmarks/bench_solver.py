@@ -9,7 +9,8 @@ Cost per step: one ALn 688 on the same build-up lengthened to 64, 128, 257 and 5
 O(n_wheels K) for the mode shapes under the wheels.
 
 Train: 6 x ALn 688 at 90 km/h on FRA class 6, on the section fitted so that every wheel passes
-mid-track inside the measuring window.
+mid-track inside the measuring window; with the share of a step taken by the sine recurrence
+under the 24 wheels and by the sines' products with the modes, each timed alone.
 
 Dashboard (``--skip-dashboard`` to leave out): the dashboard's default run (ALn 688 on
 Alcamo-Marsala, FRA 6, as its controls build it) at 90, then 95, then 100 km/h, against the
@@ -39,6 +40,7 @@ import subprocess
 import sys
 import time
 
+import numba
 import numpy as np
 from threadpoolctl import threadpool_limits
 
@@ -47,6 +49,7 @@ import railviz.simulation
 from railviz import assembly, presets, solver
 from railviz.irregularity import RandomProfile
 from railviz.simulation import run_layout
+from railviz.solver import kernel
 
 
 #: Forgets the solver's kept problems and start states (absent in older checkouts).
@@ -194,6 +197,52 @@ def train_case():
     print(f"  whole run, set-up included: wall {wall:.2f} s, CPU {cpu:.2f} s (target <= 5 s); "
           f"loop {rep.time_per_step * 1e6:.1f} us per step wall")
     print(f"  the next train in the same process (another seed): wall {wall_next:.2f} s, CPU {cpu_next:.2f} s")
+    train_step_parts(train, section, 25.0, rep.dt, cpu_next / rep.steps * 1e6)
+
+
+@numba.njit(cache=True)
+def _sines_loop(rail, x0, travel, n, sk, c2):
+    """The step loop's sine table under the wheels, alone, for ``n`` steps."""
+    xw = np.empty(x0.shape[0])
+    for s in range(n):
+        for j in range(x0.shape[0]):
+            xw[j] = x0[j] + travel * s
+        kernel._wheel_sines(rail, xw, sk, c2)
+    return sk[1, 0]
+
+
+@numba.njit(cache=True)
+def _wheel_modes_loop(rail, uq, p, n, sk, by_k, zr, rq):
+    """The rail under the wheels and the wheel forces on the modes, alone, for ``n`` steps."""
+    for _ in range(n):
+        kernel._rail_at_wheels(rail, uq, sk, by_k, zr)
+        kernel._add_wheel_forces(rail, p, sk, by_k, rq)
+    return zr[0] + rq[0]
+
+
+def train_step_parts(train, section, speed, dt, run_us, steps=20000):
+    """Per step of the train's run: the sine recurrence under the wheels and the products of
+    the sines with the modes, each timed alone on the run's own sizes (CPU), and their share
+    of ``run_us``, the whole run's CPU per step [us]."""
+    problem = solver.assemble(train, section)
+    modes = problem.modes
+    rail = kernel.Rail(modes.modal_stiffness, problem.rail_load, modes.shape_amplitude,
+                       modes.wavenumber_index.astype(np.int64),
+                       int(modes.wavenumber_index.max()), float(modes.length))
+    x0, _, _ = run_layout(train, section, speed, dt)
+    nw = len(x0)
+    sk, c2 = np.empty((rail.kmax + 1, nw)), np.empty(nw)
+    _sines_loop(rail, x0, speed * dt, 2, sk, c2)
+    _, _, c_sines = timed(lambda: _sines_loop(rail, x0, speed * dt, steps, sk, c2))
+    uq = np.random.default_rng(1).normal(size=modes.n_modes)
+    args = (rail, uq, np.ones(nw), steps, sk, np.zeros(rail.kmax + 1), np.empty(nw),
+            np.zeros(modes.n_modes))
+    _wheel_modes_loop(*args[:3], 2, *args[4:])
+    _, _, c_modes = timed(lambda: _wheel_modes_loop(*args))
+    for name, sec in (("sine recurrence under the wheels (serial in k)", c_sines),
+                      ("rail at the wheels, wheel forces on the modes", c_modes)):
+        us = sec / steps * 1e6
+        print(f"    {name:<48s} {us:6.2f} us per step CPU ({us / run_us:5.1%} of the run's)")
 
 
 def baseline(vehicle, track, speed, irr, span, reference, newmark_error):

@@ -9,7 +9,7 @@ The helpers of the time-step loop are inlined into it (``inline="always"``): cal
 the track operator's tuple of some sixty arrays cost reference-count updates and keep the
 compiler from optimising across them; inlining took about a fifth off a step (the price: about
 1.6 times the compile time, once, as the kernels are cached). The dense fall-back's helpers
-stay out of line. Sums may be reordered
+and the contact solve's pivoted elimination stay out of line. Sums may be reordered
 (``fastmath`` reassociation and fused multiply-adds, never the finite-math assumptions the
 divergence check relies on): the start state is exact to rounding, so results move by about
 1e-10 of their size.
