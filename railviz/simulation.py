@@ -439,8 +439,9 @@ def fit_track(track: Track, vehicle, clearance: float | None = None, *,
 def _section_for_run(track: Track, train, fit_length, observe, end_distance):
     """The section a run with the default start and stop uses, and the length it had if it
     was lengthened (see ``fit_length`` of :func:`simulate`)."""
-    if fit_length not in (None, True, False):
+    if fit_length is not None and not isinstance(fit_length, (bool, np.bool_)):
         raise ValueError(f"fit_length must be None, True or False, got {fit_length!r}")
+    fit_length = None if fit_length is None else bool(fit_length)
     clearance = end_distance or None
     if fit_length is True:
         fitted = fit_track(track, train, clearance, observe=observe)

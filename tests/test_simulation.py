@@ -172,8 +172,9 @@ def test_a_preset_at_its_own_length_is_lengthened_unless_told_not_to(aln688):
         assert plan.lengthened == 30.0 and plan.track == railviz.fit_track(track, aln688)
     with pytest.raises(ValueError, match=r"length must be >= .* got 30.0"):
         railviz.simulation.check_run(aln688, preset, 25.0, fit_length=False)
-    with pytest.raises(ValueError, match=r"fit_length must be None, True or False"):
-        railviz.simulation.check_run(aln688, preset, 25.0, fit_length="yes")
+    for bad in ("yes", 1):
+        with pytest.raises(ValueError, match=r"fit_length must be None, True or False"):
+            railviz.simulation.check_run(aln688, preset, 25.0, fit_length=bad)
     # a train that does not fit on the section at all is refused; asked for, it is fitted
     train = railviz.Train.of(aln688, 3)
     with pytest.raises(ValueError, match=r"track length must be > .* to hold the train"):

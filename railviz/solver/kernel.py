@@ -650,8 +650,21 @@ def _small_solve(m, x):
 
 @numba.njit(**_NB)
 def small_solve(m, x):
-    """:func:`_small_solve` on its own, for checks: solves ``m y = x`` in place (``x``
-    becomes ``y``); returns -1 (no pivoting needed), -2 (pivoted) or the singular column."""
+    """The contact Newton step's linear solve (:func:`_small_solve`) on its own, for checks.
+
+    Parameters
+    ----------
+    m : ndarray, shape (n, n)
+        The matrix [-]; overwritten.
+    x : ndarray, shape (n,)
+        The right-hand side; becomes the solution ``y`` of ``m y = x``.
+
+    Returns
+    -------
+    int
+        -1 (no pivoting needed), -2 (pivoted), or the column at which ``m`` is singular or not
+        finite even with pivoting.
+    """
     return _small_solve(m, x)
 
 
@@ -729,12 +742,32 @@ def _newton_contact(zfree, flex, hertz, z0row, p, tol, max_iter, resid, deriv, j
 
 @numba.njit(**_NB)
 def newton_contact(zfree, flex, hertz, z0, p, tol, max_iter):
-    """The contact Newton iteration alone, for checks: ``p`` [N] is updated in place.
+    """The contact forces' Newton iteration of one step on its own, for checks.
 
-    Parameters: free compressions ``zfree`` [m], flexibility ``flex`` [m/N] (n, n), Hertz
-    constants [N/m^1.5], irregularity ``z0`` [m], start forces ``p`` [N], tolerance [N],
-    iteration limit. Returns ``(iterations, outcome, wheel, pivoted steps)`` as
-    :func:`_newton_contact`.
+    Solves ``P = C_H max(0, zfree - Z0 - flex P)^(3/2)`` for the wheels' forces.
+
+    Parameters
+    ----------
+    zfree : ndarray, shape (n,)
+        Compression at each wheel without contact forces [m].
+    flex : ndarray, shape (n, n)
+        Flexibility: change of compression per unit force [m/N].
+    hertz : ndarray, shape (n,)
+        Hertz constants ``C_H`` [N/m^1.5].
+    z0 : ndarray, shape (n,)
+        Irregularity under the wheels [m].
+    p : ndarray, shape (n,)
+        Start forces [N]; updated in place to the iterate reached.
+    tol : float
+        Largest change of a force at which the iteration stops [N].
+    max_iter : int
+        Iteration limit.
+
+    Returns
+    -------
+    tuple of int
+        ``(iterations, outcome, wheel, pivoted steps)``: the outcome one of ``NEWTON_*``, the
+        wheel a failure concerns (else -1), the steps that needed pivoting.
     """
     nw = p.shape[0]
     return _newton_contact(zfree, flex, hertz, z0, p, tol, max_iter, np.empty(nw),
