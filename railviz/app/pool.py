@@ -66,6 +66,13 @@ class RunPool:
         Largest run a visitor may start.
     cache_size : int
         Finished runs kept for reuse [-].
+
+    Attributes
+    ----------
+    ready : threading.Event
+        Set once every worker has loaded the kernels (see :meth:`start`).
+    warmed_workers : set of int
+        Process ids of the workers that ran the warm-up.
     """
 
     def __init__(self, workers: int = 2, budget: RunBudget = DEFAULT_BUDGET, cache_size: int = 8):
@@ -77,6 +84,8 @@ class RunPool:
         # Workers start from a fork server that imported only railviz (not the web server).
         self._ctx.set_forkserver_preload(["railviz.app.worker"])
         self._cancel = self._ctx.RawArray("b", self.workers)
+        self._warm_up_barrier = self._ctx.Barrier(self.workers)
+        self.warmed_workers: set[int] = set()
         self._free = list(range(self.workers))
         self._lock = threading.RLock()
         self._waiting: dict[tuple, _Job] = {}
@@ -95,24 +104,36 @@ class RunPool:
 
     def _new_executor(self):
         return ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx,
-                                   initializer=worker.init, initargs=(self._cancel,))
+                                   initializer=worker.init, initargs=(self._cancel, self._warm_up_barrier))
 
     def start(self, wait: bool = True, timeout: float = 900.0) -> "RunPool":
         """Start the workers and load the compiled kernels in each (runs the default case).
 
         One worker goes first: on a machine without numba's cache it compiles the kernels and
         writes the cache, which the others then load (a few seconds) instead of compiling the
-        same code at the same time. ``wait``: return when every worker is ready, or after
-        ``timeout`` [s].
+        same code at the same time. Then every worker gets one warm-up at once, held until all
+        have reached it, so that each process runs one (:func:`worker.warm_up_held`); the ids
+        of the processes that did are in :attr:`warmed_workers`.
+
+        Parameters
+        ----------
+        wait : bool
+            Return only when every worker is ready, or after ``timeout``.
+        timeout : float
+            Longest wait for the workers [s].
         """
         with self._lock:
             if self._executor is None:
                 self._executor = self._new_executor()
             executor = self._executor
+            if self._warm_up_barrier.broken:
+                self._warm_up_barrier.reset()
 
         def remember(future) -> None:
             try:
-                outcome = future.result()
+                pid, outcome = future.result()
+                with self._lock:
+                    self.warmed_workers.add(pid)
                 if outcome is not None and outcome.ok:
                     self._remember(outcome)
             except Exception:  # noqa: BLE001 - a failed warm-up only costs time later
@@ -123,8 +144,8 @@ class RunPool:
             if self.workers == 1:
                 self.ready.set()
                 return
-            try:  # all at once, so that the executor starts every other process now
-                rest = [executor.submit(worker.warm_up) for _ in range(self.workers)]
+            try:
+                rest = [executor.submit(worker.warm_up_held, timeout) for _ in range(self.workers)]
             except RuntimeError:  # shut down meanwhile
                 self.ready.set()
                 return
@@ -137,7 +158,7 @@ class RunPool:
             for f in rest:
                 f.add_done_callback(done)
 
-        executor.submit(worker.warm_up).add_done_callback(first_done)
+        executor.submit(worker.warm_up_held, 0.0).add_done_callback(first_done)
         if wait:
             self.ready.wait(timeout)
         return self
@@ -162,7 +183,18 @@ class RunPool:
                 self._cache.popitem(last=False)
 
     def cached(self, settings: dict) -> RunOutcome | None:
-        """A finished run of exactly these settings, if the pool still has it."""
+        """A finished run of exactly these settings, if the pool still has it.
+
+        Parameters
+        ----------
+        settings : dict
+            The controls of a run, in display units.
+
+        Returns
+        -------
+        RunOutcome or None
+            The kept outcome, or None.
+        """
         with self._lock:
             outcome = self._cache.get(_key(settings))
             if outcome is not None:
@@ -174,9 +206,29 @@ class RunPool:
                function: Callable = worker.run_job, cancel_running: bool = True) -> str:
         """Queue a job; ``on_done(value)`` is called from a pool thread when it ends.
 
-        ``value`` is a :class:`RunOutcome` for runs (None if cancelled), the result of
-        ``function`` otherwise. Returns ``"cached"``, ``"refused"`` (``on_done`` has been called
-        with a RunOutcome saying why) or ``"queued"``.
+        Parameters
+        ----------
+        session : str
+            The dashboard session's id.
+        kind : str
+            The queue of that session: ``"run"``, ``"pin"``, ``"sweep"``, ``"receptance"`` or
+            ``"csv"``.
+        settings : dict
+            The controls of the job, in display units; checked against the budget first.
+        on_done : callable
+            Called once with the job's value: a :class:`RunOutcome` for runs (None if
+            cancelled or superseded), the result of ``function`` otherwise.
+        function : callable, optional
+            The worker function (:mod:`railviz.app.worker`), called as
+            ``function(slot, settings, budget)``.
+        cancel_running : bool, optional
+            Stop this queue's running job too, not only replace its waiting one.
+
+        Returns
+        -------
+        str
+            ``"cached"`` (``on_done`` was called with the kept outcome), ``"refused"``
+            (``on_done`` was called with a RunOutcome saying why) or ``"queued"``.
         """
         if function is worker.run_job:
             outcome = self.cached(settings)
@@ -204,7 +256,16 @@ class RunPool:
         return "queued"
 
     def cancel(self, session: str, kind: str | None = None) -> None:
-        """Drop the waiting jobs and stop the running ones of a session (of one kind, or all)."""
+        """Drop the waiting jobs and stop the running ones of a session (of one kind, or all).
+
+        Parameters
+        ----------
+        session : str
+            The dashboard session's id.
+        kind : str, optional
+            The queue of that session: ``"run"``, ``"pin"``, ``"sweep"``, ``"receptance"`` or
+            ``"csv"`` (None for :meth:`cancel`: every queue).
+        """
         with self._lock:
             keys = [k for k in set(self._waiting) | set(self._running)
                     if k[0] == session and (kind is None or k[1] == kind)]
@@ -216,7 +277,21 @@ class RunPool:
             job.on_done(None)
 
     def queue_position(self, session: str, kind: str = "run") -> int:
-        """How many jobs start before this session's waiting one (0: running or next)."""
+        """How many jobs start before this session's waiting one.
+
+        Parameters
+        ----------
+        session : str
+            The dashboard session's id.
+        kind : str, optional
+            The queue of that session: ``"run"``, ``"pin"``, ``"sweep"``, ``"receptance"`` or
+            ``"csv"``.
+
+        Returns
+        -------
+        int
+            Jobs ahead of it [-]; 0 if it is running or next (or there is none).
+        """
         with self._lock:
             job = self._waiting.get((session, kind))
             if job is None:
@@ -300,7 +375,13 @@ def get_pool() -> RunPool:
 
 
 def set_pool(pool: RunPool | None) -> None:
-    """Use ``pool`` as the server's pool (the command line does so with its options)."""
+    """Use ``pool`` as the server's pool (the command line does so with its options).
+
+    Parameters
+    ----------
+    pool : RunPool or None
+        The pool every session of this server shares; None: :func:`get_pool` makes one.
+    """
     global _POOL
     with _POOL_LOCK:
         _POOL = pool

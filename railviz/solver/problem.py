@@ -33,6 +33,11 @@ class BoundedCache:
 
     A value is built outside the lock (two threads asking for the same missing key may both
     build it; the values are equal, the last one is kept).
+
+    Parameters
+    ----------
+    size : int
+        Most entries kept [-]; the least recently used goes first.
     """
 
     def __init__(self, size: int):
@@ -41,7 +46,26 @@ class BoundedCache:
         self._lock = threading.Lock()
 
     def get_or_build(self, key, build):
-        """The value kept for ``key``, or ``build()`` (then kept)."""
+        """The value kept for ``key``, or a new one from ``build`` (then kept).
+
+        Parameters
+        ----------
+        key : hashable
+            What the value is kept under; a hit makes it the most recently used.
+        build : callable
+            Called without arguments, outside the lock, when ``key`` is missing; its value is
+            kept, and the least recently used entries beyond :attr:`size` are dropped.
+
+        Returns
+        -------
+        object
+            The kept or newly built value.
+
+        Raises
+        ------
+        Exception
+            Whatever ``build`` raises; nothing is kept then.
+        """
         with self._lock:
             if key in self._items:
                 self._items.move_to_end(key)
@@ -78,8 +102,11 @@ _PROBLEM_STATES = 16
 
 
 def clear_caches() -> None:
-    """Forget every kept problem, operator, start state and static reference (for timing a
-    run from scratch; results do not depend on the caches)."""
+    """Forget every kept problem, operator, start state and static reference.
+
+    For timing a run from scratch: results do not depend on the caches. A problem still held
+    by a caller keeps its own start states and static references.
+    """
     _OPERATORS.clear()
     _PROBLEMS.clear()
 
@@ -97,8 +124,29 @@ def _operator_key(sup: SupportArrays, modes: RailModes, coeffs, gravity_load, fo
 
 def cached_track_operator(sup: SupportArrays, modes: RailModes, coeffs, gravity_load,
                           fold_chain_ends: bool = True) -> TrackOperator:
-    """:func:`~railviz.solver.operators.build_track_operator`, kept for the next run on the
-    same track (:data:`OPERATOR_CACHE_SIZE` operators; thread safe)."""
+    """The factorised track operator, kept for the next run on the same track.
+
+    :func:`~railviz.solver.operators.build_track_operator`, looked up by a digest of all it is
+    built from (:data:`OPERATOR_CACHE_SIZE` operators kept; thread safe).
+
+    Parameters
+    ----------
+    sup : SupportArrays
+        Per-sleeper supports [SI].
+    modes : RailModes
+        The rail's modes.
+    coeffs : tuple of float
+        ``(a_m, a_c, a_k)`` of ``a_m M + a_c C + a_k K`` [-, s, s^2].
+    gravity_load : numpy.ndarray
+        Gravity load on the track DOFs (physical order) [N].
+    fold_chain_ends : bool, optional
+        Solve the shear springs to the end ballast masses inside the block solve.
+
+    Returns
+    -------
+    TrackOperator
+        Shared with later runs: not to be changed.
+    """
     key = _operator_key(sup, modes, coeffs, gravity_load, fold_chain_ends)
     return _operator_by_key(key, sup, modes, coeffs, gravity_load, fold_chain_ends)
 
@@ -109,7 +157,20 @@ def _operator_by_key(key: bytes, sup, modes, coeffs, gravity_load, fold_chain_en
 
 
 def track_rail_modes(track: Track, n_modes: int | None = None) -> RailModes:
-    """The rail modes the track asks for (``rail.rail_modes`` where available, else Euler)."""
+    """The rail modes the track asks for (``rail.rail_modes`` where available, else Euler).
+
+    Parameters
+    ----------
+    track : Track
+        The track; its rail model and rail fields give the modes.
+    n_modes : int, optional
+        Number of modes ``K`` [-]; default (None or 0) ``track.n_modes``.
+
+    Returns
+    -------
+    RailModes
+        ``K`` mass-normalised modes of the pinned-pinned rail.
+    """
     k = n_modes or track.n_modes
     chooser = getattr(rail, "rail_modes", None)
     if chooser is not None:
@@ -118,7 +179,21 @@ def track_rail_modes(track: Track, n_modes: int | None = None) -> RailModes:
 
 
 def support_arrays(track: Track, gravity: float = STANDARD_GRAVITY) -> SupportArrays:
-    """Per-sleeper support arrays of a track (SI units)."""
+    """Per-sleeper support arrays of a track (SI units).
+
+    Parameters
+    ----------
+    track : Track
+        The track.
+    gravity : float, optional
+        Gravitational acceleration ``g`` [m/s^2].
+
+    Returns
+    -------
+    SupportArrays
+        Sleeper positions [m]; pad, ballast, subgrade and shear stiffnesses [N/m] and dampings
+        [N s/m]; sleeper and ballast masses [kg]; whether the track has two layers.
+    """
     p = assembly.track_properties(track, 1, gravity)
     return SupportArrays(p.sleeper_positions, p.pad_stiffness, p.pad_damping, p.sleeper_mass,
                          p.ballast_stiffness, p.ballast_damping, p.ballast_mass,
@@ -190,7 +265,18 @@ class Problem:
         return self.n_vehicle_dofs + self.n_track_dofs
 
     def operator(self, coeffs) -> TrackOperator:
-        """The factorised ``a_m M + a_c C + a_k K`` of the track (cached per coefficients)."""
+        """The factorised ``a_m M + a_c C + a_k K`` of the track (cached per coefficients).
+
+        Parameters
+        ----------
+        coeffs : tuple of float
+            ``(a_m, a_c, a_k)`` [-, s, s^2]; ``(0, 0, 1)`` is the static stiffness.
+
+        Returns
+        -------
+        TrackOperator
+            Shared with later runs: not to be changed.
+        """
         coeffs = tuple(float(c) for c in coeffs)
         # Static solves (a_m = 0) keep the chain ends among the low-rank columns, as the
         # validated start did (they are refined to rounding anyway, see static_solve).
@@ -202,7 +288,18 @@ class Problem:
         return _operator_by_key(digest, self.supports, self.modes, coeffs, gravity, fold)
 
     def shapes(self, x) -> np.ndarray:
-        """Mode shapes at positions ``x`` [m], shape (len(x), K)."""
+        """Mode shapes at positions ``x`` [m], shape (len(x), K).
+
+        Parameters
+        ----------
+        x : array_like, shape (n,)
+            Positions along the rail [m].
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, K)
+            ``Y_k(x)`` of each mode [1/sqrt(kg)].
+        """
         return self.modes.shapes(x)
 
     def _phi(self) -> np.ndarray:
@@ -221,7 +318,21 @@ class Problem:
         return np.concatenate(parts)
 
     def track_forces(self, u: np.ndarray, stiffness: bool = True) -> np.ndarray:
-        """``K u`` (or ``C u`` with ``stiffness=False``) of the track's internal forces."""
+        """``K u`` (or ``C u`` with ``stiffness=False``) of the track's internal forces.
+
+        Parameters
+        ----------
+        u : numpy.ndarray, shape (n_track_dofs,)
+            Track displacements (or velocities) in DOF order: modal coordinates
+            [sqrt(kg) m], then sleepers and ballast masses [m] (per second for velocities).
+        stiffness : bool, optional
+            ``K u``; False gives the damping forces ``C u``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_track_dofs,)
+            Modal forces [sqrt(kg) m/s^2], then forces on the sleepers and ballast masses [N].
+        """
         sup = self.supports
         nk, ns = self.modes.n_modes, len(sup.x)
         q, s = u[:nk], u[nk:nk + ns]
@@ -244,19 +355,44 @@ class Problem:
         return out
 
     def static_solve(self, f: np.ndarray) -> np.ndarray:
-        """``K_t^-1 f``: track displacements under track loads ``f`` [N, modal], to rounding.
+        """``K_t^-1 f``: track displacements under track loads ``f``, to rounding.
 
         The structured solve alone leaves a relative residual of about 1e-9 (its low-rank
         corrections); one step of iterative refinement on the exact ``K_t`` takes it to
         rounding. The start state's accelerations are the residual's, so this keeps the start
         free of a spurious transient in the high rail modes.
+
+        Parameters
+        ----------
+        f : numpy.ndarray, shape (n_track_dofs,)
+            Loads on the track DOFs in their order: modal forces on the rail modes
+            [sqrt(kg) m/s^2], then forces on the sleepers and the ballast masses [N].
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_track_dofs,)
+            Displacements in the same order: modal coordinates [sqrt(kg) m], then sleeper and
+            ballast displacements [m] (down positive).
         """
         op = self.operator((0.0, 0.0, 1.0))
         u = solve(op, f)
         return u + solve(op, f - self.track_forces(u))
 
     def static_track(self, x_wheels, loads) -> np.ndarray:
-        """Track displacements under gravity and static wheel loads at ``x_wheels`` [m]."""
+        """Track displacements under gravity and static wheel loads at ``x_wheels`` [m].
+
+        Parameters
+        ----------
+        x_wheels : array_like, shape (n_wheels,)
+            Wheel positions [m].
+        loads : array_like, shape (n_wheels,)
+            Wheel loads [N], down positive.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_track_dofs,)
+            Modal coordinates [sqrt(kg) m], then sleeper and ballast displacements [m].
+        """
         f = self.track_gravity()
         nk = self.modes.n_modes
         if len(x_wheels):
@@ -264,7 +400,21 @@ class Problem:
         return self.static_solve(f)
 
     def static_state(self, x_wheels, z0_row) -> np.ndarray:
-        """Static equilibrium with the wheels at ``x_wheels``: displacements of all DOFs."""
+        """Static equilibrium with the wheels at ``x_wheels``: displacements of all DOFs.
+
+        Parameters
+        ----------
+        x_wheels : array_like, shape (n_wheels,)
+            Wheel positions [m].
+        z0_row : array_like, shape (n_wheels,)
+            Irregularity under each wheel [m], down positive.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_dof,)
+            Displacements of the vehicles' DOFs [m, rad], then of the track's (modal
+            coordinates [sqrt(kg) m], sleepers and ballast masses [m]).
+        """
         nv = self.n_vehicle_dofs
         ut = self.static_track(x_wheels, self.loads)
         zr = self.shapes(x_wheels) @ ut[:self.modes.n_modes]
@@ -323,6 +473,19 @@ class Problem:
 
         The vehicles are eliminated first; the wheels then add a rank-``n_wheels`` term to the
         track's stiffness, handled by the Woodbury identity on the structured static solve.
+
+        Parameters
+        ----------
+        x_wheels : array_like, shape (n_wheels,)
+            Wheel positions [m].
+        v0 : numpy.ndarray, shape (n_dof,)
+            Velocities of all DOFs [m/s, rad/s; modal], or any vector in their place (the
+            result is linear in it).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_dof,)
+            ``du`` [m, rad; modal] for velocities ``v0`` in [m/s, rad/s].
         """
         nv, nk = self.n_vehicle_dofs, self.modes.n_modes
         kh = 1.5 * self.hertz ** (2.0 / 3.0) * self.loads ** (1.0 / 3.0)
@@ -353,7 +516,22 @@ class Problem:
         return np.concatenate([du_v, du_t])
 
     def accelerations(self, u, v, p, x_wheels) -> np.ndarray:
-        """Accelerations of all DOFs from the equations of motion with contact forces ``p``."""
+        """Accelerations of all DOFs from the equations of motion with contact forces ``p``.
+
+        Parameters
+        ----------
+        u, v : numpy.ndarray, shape (n_dof,)
+            Displacements [m, rad; modal] and velocities [m/s, rad/s; modal] of all DOFs.
+        p : numpy.ndarray, shape (n_wheels,)
+            Contact forces [N], compression positive.
+        x_wheels : array_like, shape (n_wheels,)
+            Wheel positions [m].
+
+        Returns
+        -------
+        numpy.ndarray, shape (n_dof,)
+            Accelerations [m/s^2, rad/s^2; modal].
+        """
         nv, nk = self.n_vehicle_dofs, self.modes.n_modes
         a = np.zeros(self.n_dof)
         for i, vm in enumerate(self.vehicles):
@@ -409,6 +587,17 @@ def characteristic_length(track: Track) -> float:
     ``k`` is the support stiffness per metre of rail: pad, ballast and (three-layer track)
     subgrade in series, per sleeper spacing. A static point load's deflection line decays as
     ``exp(-x / L)``.
+
+    Parameters
+    ----------
+    track : Track
+        The track: rail bending stiffness ``EI`` [N m^2], pad, ballast and subgrade stiffnesses
+        [N/m] and sleeper spacing [m].
+
+    Returns
+    -------
+    float
+        ``L`` [m].
     """
     springs = [track.rail_pad_stiffness, track.ballast_stiffness]
     if not track.two_layer:
@@ -422,6 +611,16 @@ def end_distance(track: Track) -> float:
 
     ``2 pi L`` (``L``: :func:`characteristic_length`): a static deflection line has decayed to
     ``exp(-2 pi)``, 0.2 %, there, so the pinned ends do not show in the maxima.
+
+    Parameters
+    ----------
+    track : Track
+        The track.
+
+    Returns
+    -------
+    float
+        ``2 pi L`` [m].
     """
     return 2.0 * math.pi * characteristic_length(track)
 
@@ -435,9 +634,19 @@ def track_reference(problem: Problem, position: float, sleeper: int):
     one solve for the self-weight state, one (by Maxwell's reciprocity) for the influence line
     of the sleeper's pad force for any load position.
 
+    Parameters
+    ----------
+    problem : Problem
+        The assembled train and track.
+    position : float
+        Observation point along the rail [m], from the track section's start.
+    sleeper : int
+        Index of the observed sleeper [-] (0-based), whose pad force the influence line gives.
+
     Returns
     -------
     railviz.static_states.TrackReference
+        Shared with later runs: its arrays are read-only.
     """
     key = ("reference", float(position), int(sleeper))
 

@@ -63,7 +63,23 @@ _KEY = re.compile(r"[0-9a-f]{12}")
 
 
 def check_key(key) -> str:
-    """Return ``key`` after checking it is a case id, safe to use as a file name."""
+    """Return ``key`` after checking it is a case id, safe to use as a file name.
+
+    Parameters
+    ----------
+    key : str
+        A record key: a case id of 12 lower-case hex digits.
+
+    Returns
+    -------
+    str
+        ``key`` itself.
+
+    Raises
+    ------
+    ValueError
+        If ``key`` is not a string of 12 lower-case hex digits.
+    """
     if not isinstance(key, str) or not _KEY.fullmatch(key):
         raise ValueError(f"record key must be a case id of 12 hex digits, got {key!r:.40}")
     return key
@@ -107,14 +123,47 @@ def _record_problem(rec, key: str) -> str:
 
 
 def missing_outputs(rec: dict) -> tuple[str, ...]:
-    """The table's outputs a sound ``ok`` record lacks: it was written before they existed."""
+    """The table's outputs a sound ``ok`` record lacks: it was written before they existed.
+
+    Parameters
+    ----------
+    rec : dict
+        A record read from ``cases/KEY.json`` that passed the store's checks.
+
+    Returns
+    -------
+    tuple of str
+        Names of the output columns the record has no value for, in the table's order;
+        empty for a complete or a ``failed`` record.
+
+    Raises
+    ------
+    KeyError
+        If an ``ok`` record has no ``outputs`` (one the store's checks would refuse).
+    """
     if rec.get("status") != "ok":
         return ()
     return tuple(name for name in OUTPUT_COLUMNS if name not in rec["outputs"])
 
 
 def outdated_text(outdated: dict[str, tuple[str, ...]]) -> str:
-    """One line on the records of an older railviz (:attr:`CaseStore.outdated`)."""
+    """One line on the records of an older railviz (:attr:`CaseStore.outdated`).
+
+    Parameters
+    ----------
+    outdated : dict of str to tuple of str
+        Record key -> the outputs it lacks (:func:`missing_outputs`); not empty.
+
+    Returns
+    -------
+    str
+        E.g. ``"2 records in cases/ written by an older railviz lack the output x"``.
+
+    Raises
+    ------
+    ValueError
+        If an output name is not one of the table's output columns.
+    """
     missing = sorted({name for names in outdated.values() for name in names},
                      key=OUTPUT_COLUMNS.index)
     n = len(outdated)
@@ -131,6 +180,11 @@ class CaseStore:
     written by an older railviz, before some of today's outputs existed, is treated as absent
     too and listed in :attr:`outdated` (``{key: (missing outputs)}``): the table never mixes
     outputs of two versions in one row, nor leaves a new column empty.
+
+    Parameters
+    ----------
+    folder : path
+        The study folder; the records live in its ``cases/``.
     """
 
     def __init__(self, folder: str | os.PathLike):
@@ -143,11 +197,39 @@ class CaseStore:
         self.cases.mkdir(parents=True, exist_ok=True)
 
     def path(self, key: str) -> Path:
-        """File of a record; the key is checked first (it must be a case id)."""
+        """File of a record; the key is checked first (it must be a case id).
+
+        Parameters
+        ----------
+        key : str
+            The record key (a case id, 12 hex digits).
+
+        Returns
+        -------
+        pathlib.Path
+            ``cases/KEY.json`` in the study folder.
+
+        Raises
+        ------
+        ValueError
+            If ``key`` is not a case id (:func:`check_key`).
+        """
         return self.cases / f"{check_key(key)}.json"
 
     def write(self, record: dict) -> None:
-        """Write one record atomically (``record["key"]`` names the file)."""
+        """Write one record atomically (``record["key"]`` names the file).
+
+        Parameters
+        ----------
+        record : dict
+            The record: ``key``, ``status`` and the outputs or the error; the schema version
+            and the time it finished are added if missing.
+
+        Raises
+        ------
+        ValueError
+            If its key is not a case id.
+        """
         record = dict(record)
         record.setdefault("schema", RECORD_SCHEMA)
         record.setdefault("finished", _now())
@@ -157,7 +239,24 @@ class CaseStore:
         self.outdated.pop(record["key"], None)
 
     def read(self, key: str) -> dict | None:
-        """The record for ``key``; ``None`` when missing or unusable (see :attr:`problems`)."""
+        """The record for ``key``; ``None`` when missing or unusable (see :attr:`problems`).
+
+        Parameters
+        ----------
+        key : str
+            The record key (a case id).
+
+        Returns
+        -------
+        dict or None
+            The record; None if there is none, if it is unusable (:attr:`problems`) or written
+            by an older railviz (:attr:`outdated`).
+
+        Raises
+        ------
+        ValueError
+            If ``key`` is not a case id.
+        """
         path = self.path(key)
         try:
             with open(path, encoding="utf-8") as fh:
@@ -236,6 +335,20 @@ def build_table(rows: list[dict], records: dict[str, dict]) -> pd.DataFrame:
     ``rows`` carry identity, factors, inputs and settings of each (case, sample) and the record
     ``key``; tasks without a record are left out (they are "left", not failed). Rows keep the
     study's order (case by case, samples in order), whatever order the tasks finished in.
+
+    Parameters
+    ----------
+    rows : list of dict
+        One per task: identity, factors, inputs and settings (SI units), and the record ``key``.
+    records : dict of str to dict
+        Record key -> the record read from ``cases/`` (:class:`CaseStore`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The tidy table, one row per finished task: the columns of
+        :func:`~railviz.studies.schema.table_columns` (units in their names), ``status`` and
+        ``error``; an output a record lacks is NaN.
     """
     known = set(table_columns()) | {"key"}
     out = []
@@ -272,12 +385,31 @@ def _fix_dtypes(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def write_table(df: pd.DataFrame, path: str | os.PathLike) -> None:
-    """Write a table as CSV atomically (floats with 17 significant digits: exact round trip)."""
+    """Write a table as CSV atomically (floats with 17 significant digits: exact round trip).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The table.
+    path : path
+        The CSV file; replaced whole or not at all.
+    """
     atomic_write_text(path, df.to_csv(index=False, float_format="%.17g", lineterminator="\n"))
 
 
 def read_table(path: str | os.PathLike) -> pd.DataFrame:
-    """Read a table written by :func:`write_table` with the study table's dtypes."""
+    """Read a table written by :func:`write_table` with the study table's dtypes.
+
+    Parameters
+    ----------
+    path : path
+        The CSV file.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Integer, text and float columns as the study table has them.
+    """
     df = pd.read_csv(path, dtype={name: str for name in TEXT_COLUMNS})
     return _fix_dtypes(df)
 
@@ -309,6 +441,20 @@ def summarize(table: pd.DataFrame, percentiles=(5.0, 50.0, 95.0), outputs=OUTPUT
     error of the mean, ``std / sqrt(n)``), ``min``, ``max`` and ``p<q>`` for each percentile
     ``q`` (linear interpolation). Values carry the output's unit (see the ``output`` name).
     Failed samples are left out.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The tidy table (:func:`build_table`).
+    percentiles : sequence of float, optional
+        The percentiles to give [%], 0 to 100.
+    outputs : sequence of str, optional
+        The output columns to summarise.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per case and output, the columns above.
     """
     keys = [c for c in _CASE_KEYS if c in table]
     pct = [float(q) for q in percentiles]
@@ -334,6 +480,19 @@ def convergence(table: pd.DataFrame, outputs=OUTPUT_COLUMNS) -> pd.DataFrame:
     ``mean`` of the first ``N`` maxima, its standard error ``sem = std_N / sqrt(N)``, and
     ``relative_sem = sem / |mean|`` (the half-width of a ~68 % confidence interval relative to
     the estimate). Read it to choose ``N``: e.g. ``relative_sem < 0.01`` for 1 % precision.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The tidy table (:func:`build_table`); failed samples are left out.
+    outputs : sequence of str, optional
+        The output columns to follow.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns: the case identity and factors, ``output``, ``n_samples``, ``mean`` and
+        ``sem`` (in the output's unit) and ``relative_sem`` [-].
     """
     keys = [c for c in _CASE_KEYS if c in table]
     parts = []
