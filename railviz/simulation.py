@@ -468,7 +468,19 @@ def _section_for_run(track: Track, train, fit_length, observe, end_distance):
 def measuring_window(positions: np.ndarray, length: float, distance: float):
     """First and last step at which every wheel is at least ``distance`` from both rail ends.
 
-    Returns ``None`` if there is no such step.
+    Parameters
+    ----------
+    positions : ndarray, shape (n_steps + 1, n_wheels)
+        Wheel positions at every step [m].
+    length : float
+        Rail length ``l`` [m].
+    distance : float
+        Least distance from both rail ends [m].
+
+    Returns
+    -------
+    tuple of int or None
+        ``(first, last)`` step, or ``None`` if there is no such step.
     """
     inside = np.all((positions >= distance - 1e-12) & (positions <= length - distance + 1e-12),
                     axis=1)
@@ -654,11 +666,39 @@ MAX_RUN_MEMORY = 2 * 1024**3
 class RunPlan:
     """A run checked by :func:`check_run`: the validated inputs and the run's layout.
 
-    ``x0`` start positions of the wheels [m], ``n_steps`` time steps, ``duration`` [s],
-    ``memory`` estimated peak memory [bytes], ``irregularity`` with wheel-flat radii filled in,
-    ``points`` the observation points, ``end_distance`` the measuring window's distance from the
-    rail ends [m] (``None``: the track's default), ``lengthened`` the original length [m] if the
-    run lengthened the section.
+    Attributes
+    ----------
+    train : Train
+    track : Track
+        The section the run uses (lengthened if ``lengthened`` is set).
+    speed : float
+        [m/s].
+    dt : float
+        Time step [s].
+    gravity : float
+        [m/s^2].
+    filter_cutoff : float or None
+        Low-pass cut-off of the accelerations [Hz].
+    initial : str
+        ``"static"`` or ``"rest"``.
+    settings : NewmarkSettings
+    x0 : ndarray, shape (n_wheels,)
+        Start positions of the wheels [m].
+    n_steps : int
+        Time steps.
+    duration : float
+        [s].
+    memory : int
+        Estimated peak memory [bytes].
+    irregularity : object
+        The irregularity, wheel-flat radii filled in.
+    points : ObservationPoints
+        The observation points.
+    end_distance : float or None
+        The measuring window's distance from the rail ends [m] (``None``: the track's
+        default).
+    lengthened : float or None
+        The section's length before the run lengthened it [m] (``None``: not lengthened).
     """
 
     train: Any
@@ -684,6 +724,18 @@ def run_memory(train, track: Track, n_steps: int) -> int:
 
     On sleepers at ``i l_s`` the structured solve keeps ``O(K + N)`` numbers and a few tables
     of ``64 K`` points; other layouts need the dense inverse and matrices, ``3 n^2``.
+
+    Parameters
+    ----------
+    train : Vehicle or Train
+    track : Track
+    n_steps : int
+        Time steps of the run.
+
+    Returns
+    -------
+    int
+        [bytes].
     """
     train = as_train(train)
     nk, ns, nw = track.n_modes, track.n_sleepers, train.n_wheels
@@ -743,15 +795,21 @@ def check_run(vehicle, track: Track, speed: float, irregularity=None, *,
               end_distance: float | None = None, fit_length: bool | None = None) -> RunPlan:
     """Check a run's inputs as :func:`simulate` does, without running it.
 
-    Same parameters as :func:`simulate`. Also lays out the run: with the default layout, a
-    section too short for the whole train to pass mid-track inside the measuring window is
-    lengthened (``RunPlan.lengthened``) or refused as ``fit_length`` says; every wheel must
-    pass every observation point. Chooses the time step and the filter's cut-off when they are not given
+    Also lays out the run: with the default layout, a section too short for the whole train to
+    pass mid-track inside the measuring window is lengthened (``RunPlan.lengthened``) or
+    refused as ``fit_length`` says; every wheel must pass every observation point. Chooses the time step and the filter's cut-off when they are not given
     (:func:`default_time_step`, :func:`default_filter_cutoff`). Checks the ranges, the time step
     against :func:`max_time_step`, that the train fits on the track, the step count and memory limits
     (:data:`MAX_STEPS`, :data:`MAX_RUN_MEMORY`), the wheels of wheel flats and that the
     irregularity is defined (and finite) along the whole run, evaluated at its first and last
     steps. Allocates nothing in proportion to the run.
+
+    Parameters
+    ----------
+    vehicle, track, speed, irregularity, dt, n_modes, initial, filter_cutoff, gravity
+        As in :func:`simulate` (speed [m/s], dt [s], filter_cutoff [Hz], gravity [m/s^2]).
+    settings, observe, start, stop, end_distance, fit_length
+        As in :func:`simulate` (observe, start, stop, end_distance [m]).
 
     Returns
     -------

@@ -27,7 +27,7 @@ from numpydoc.docscrape import NumpyDocString
 from test_layers import layer_of, module_files
 
 #: Modules (and packages, by prefix) whose public functions and classes are checked.
-CHECKED = ("railviz.app", "railviz.solver.problem", "railviz.studies.store")
+CHECKED = ("railviz.app", "railviz.solver", "railviz.simulation", "railviz.studies.store")
 
 
 def _documented(doc: str, sections) -> tuple[set[str] | None, str]:

@@ -97,7 +97,18 @@ class ObservationPoints:
 
     @classmethod
     def on(cls, track, positions) -> "ObservationPoints":
-        """Observation points on a track; the positions must lie inside the rail (0, l)."""
+        """Observation points on a track.
+
+        Parameters
+        ----------
+        track : Track
+        positions : sequence of float
+            Positions along the rail [m], inside it: in ``(0, l)``.
+
+        Returns
+        -------
+        ObservationPoints
+        """
         xs = track.sleeper_positions
         pts, sleepers = [], []
         for x in positions:
@@ -113,7 +124,18 @@ class ObservationPoints:
         return cls(tuple(pts), tuple(sleepers))
 
     def probes(self, problem: Problem, op) -> kernel.Probes:
-        """The arrays the compiled loop records from (``op``: the stored layout)."""
+        """The arrays the compiled loop records from.
+
+        Parameters
+        ----------
+        problem : Problem
+        op : TrackOperator
+            The track operator (its layout of stored vectors).
+
+        Returns
+        -------
+        kernel.Probes
+        """
         ns = len(problem.supports.x)
         idx = np.asarray(self.sleepers, dtype=np.int64)
         return kernel.Probes(np.ascontiguousarray(problem.shapes(self.positions)),
@@ -172,7 +194,25 @@ class Run:
 
 @dataclass
 class Recording:
-    """What a run recorded: time histories (row = step), the contact statistics, timing."""
+    """What a run recorded: time histories (row = step), the contact statistics, timing.
+
+    Attributes
+    ----------
+    contact_force, contact_compression : ndarray, shape (n, n_wheels)
+        Wheel-rail force [N] and compression [m].
+    vehicle_displacement, vehicle_acceleration : ndarray, shape (n, n_vehicles, 10)
+        Vehicle DOFs [m, rad] and their accelerations [m/s^2, rad/s^2].
+    rail_displacement, rail_acceleration : ndarray, shape (n, P)
+        Rail at each observation point [m], [m/s^2] (raw).
+    sleeper_displacement, sleeper_acceleration : ndarray, shape (n, P)
+        Nearest sleeper [m], [m/s^2] (raw).
+    rail_sleeper_force : ndarray, shape (n, P)
+        Pad force at the nearest sleeper [N].
+    stats : ndarray of int, shape (kernel.N_STATS,)
+        The compiled loop's counts (:func:`railviz.solver.kernel.advance`).
+    integration_time : float
+        Wall time of the time-stepping loop [s].
+    """
 
     contact_force: np.ndarray
     contact_compression: np.ndarray

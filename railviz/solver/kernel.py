@@ -27,26 +27,115 @@ __all__ = ["Scheme", "Rail", "Vehicles", "Contact", "Probes", "State", "Records"
            "solve_stored", "advance", "newton_contact", "small_solve", "PIVOT_FLOOR",
            "N_STATS"]
 
-#: Newmark parameters and contact iteration settings.
 Scheme = namedtuple("Scheme", ["dt", "beta", "gamma", "tol", "max_iter"])
-#: The rail's modes: modal stiffness, gravity load, shape amplitudes and wavenumber indices.
+Scheme.__doc__ = """Newmark parameters and contact iteration settings.
+
+Attributes
+----------
+dt : float
+    Time step [s].
+beta, gamma : float
+    Newmark parameters [-].
+tol : float
+    Contact iteration tolerance, a fraction of ``Contact.p_ref`` [-].
+max_iter : int
+    Contact iterations per step at most.
+"""
 Rail = namedtuple("Rail", ["om2", "gq", "amp", "kidx", "kmax", "length"])
-#: Vehicles: stiffness, damping, gravity load and inverse effective matrix, each (V, 10[, 10]).
+Rail.__doc__ = """The rail's modes.
+
+Attributes
+----------
+om2 : ndarray, shape (K,)
+    Modal stiffness ``omega_n^2`` [1/s^2].
+gq : ndarray, shape (K,)
+    Modal gravity load [N/(kg^0.5)].
+amp, kidx : ndarray, shape (K,)
+    Mode ``n`` is ``amp[n] sin(kidx[n] pi x / l)`` [1/(kg^0.5)], [-].
+kmax : int
+    Largest wavenumber index.
+length : float
+    Rail length ``l`` [m].
+"""
 Vehicles = namedtuple("Vehicles", ["kv", "cv", "gv", "sv_inv"])
-#: Contact: Hertz constants, wheel start positions, speed, Z0 under the wheels, force scale, and
-#: for a train the flexibility's terms in the wheels' distances (:func:`_flex_pairs`; shape
-#: (3, 0, 0): evaluated every step).
+Vehicles.__doc__ = """The vehicles of the train, each of 10 DOF.
+
+Attributes
+----------
+kv, cv : ndarray, shape (V, 10, 10)
+    Stiffness [N/m] and damping [N s/m] (rotations in N m/rad, N m s/rad).
+gv : ndarray, shape (V, 10)
+    Gravity load [N].
+sv_inv : ndarray, shape (V, 10, 10)
+    Inverse of the effective matrix ``M + gamma dt C + beta dt^2 K`` [1/kg].
+"""
 Contact = namedtuple("Contact", ["hertz", "x0", "speed", "z0", "p_ref", "pairs"])
-#: Observation points: mode shapes there (P, K) and the index of the nearest sleeper (P,).
-#: Observation points: mode shapes there (P, K); per nearest sleeper, the row that reads its
-#: physical value from a stored vector (P, N), the mode shapes at it (P, K), its pad (P,).
+Contact.__doc__ = """The wheels' contact with the rail.
+
+Attributes
+----------
+hertz : ndarray, shape (n_wheels,)
+    Hertz constants ``C_H`` [N/m^1.5].
+x0 : ndarray, shape (n_wheels,)
+    Wheel positions at t = 0 [m].
+speed : float
+    [m/s].
+z0 : ndarray, shape (n_steps + 1, n_wheels)
+    Irregularity under the wheels at every step [m].
+p_ref : float
+    Force scale of the tolerance and the divergence check: the largest static load [N].
+pairs : ndarray, shape (3, n_wheels, n_wheels) or (3, 0, 0)
+    For a train, the flexibility's terms in the wheels' distances (:func:`_flex_pairs`);
+    (3, 0, 0): evaluated every step.
+"""
 Probes = namedtuple("Probes", ["shapes", "sleeper_rows", "sleeper_shapes", "kp", "cp"])
-#: The state, modified in place.
+Probes.__doc__ = """What the loop records at the observation points.
+
+Attributes
+----------
+shapes : ndarray, shape (P, K)
+    Mode shapes at the points [1/(kg^0.5)].
+sleeper_rows : ndarray, shape (P, N)
+    Per nearest sleeper, the row that reads its physical value from a stored vector [-].
+sleeper_shapes : ndarray, shape (P, K)
+    Mode shapes at the nearest sleepers [1/(kg^0.5)].
+kp, cp : ndarray, shape (P,)
+    Their pads' stiffness [N/m] and damping [N s/m].
+"""
 State = namedtuple("State", ["uv", "vv", "av", "q", "vq", "aq", "s", "vs", "a_s",
                              "b", "vb", "a_b", "p"])
-#: Time histories filled by the loop (row = step).
+State.__doc__ = """The state, modified in place (track vectors stored transformed).
+
+Attributes
+----------
+uv, vv, av : ndarray, shape (V, 10)
+    Vehicle DOFs [m, rad], velocities and accelerations.
+q, vq, aq : ndarray, shape (K,)
+    Modal coordinates [kg^0.5 m], velocities and accelerations.
+s, vs, a_s : ndarray, shape (N,)
+    Sleepers [m], velocities and accelerations.
+b, vb, a_b : ndarray, shape (N,)
+    Ballast masses [m], velocities and accelerations (zero for a two-layer track).
+p : ndarray, shape (n_wheels,)
+    Contact forces [N].
+"""
 Records = namedtuple("Records", ["p", "delta", "uv", "av", "rail_d", "rail_a",
                                  "sleeper_d", "sleeper_a", "pad_force"])
+Records.__doc__ = """Time histories filled by the loop (row = step).
+
+Attributes
+----------
+p, delta : ndarray, shape (n, n_wheels)
+    Contact forces [N] and compressions [m].
+uv, av : ndarray, shape (n, V, 10)
+    Vehicle DOFs [m, rad] and accelerations.
+rail_d, rail_a : ndarray, shape (n, P)
+    Rail at the observation points [m], [m/s^2].
+sleeper_d, sleeper_a : ndarray, shape (n, P)
+    Nearest sleepers [m], [m/s^2].
+pad_force : ndarray, shape (n, P)
+    Their pad forces [N].
+"""
 
 #: Length of the ``stats`` array of :func:`advance`.
 N_STATS = 9

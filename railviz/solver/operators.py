@@ -51,6 +51,28 @@ TABLE_POINTS_PER_WAVELENGTH = 128
 #: Per-sleeper support arrays of the track, SI units (the physical values, not scaled).
 SupportArrays = namedtuple("SupportArrays", [
     "x", "kp", "cp", "ms", "kb", "cb", "mb", "kf", "cf", "kw", "cw", "two_layer"])
+SupportArrays.__doc__ = """Per-sleeper support arrays of the track, SI units.
+
+Attributes
+----------
+x : ndarray, shape (N,)
+    Sleeper positions [m].
+kp, cp : ndarray, shape (N,)
+    Pad stiffness ``K_p`` [N/m] and damping ``C_p`` [N s/m].
+ms : ndarray, shape (N,)
+    Sleeper masses ``M_s`` [kg].
+kb, cb : ndarray, shape (N,)
+    Ballast stiffness ``K_b`` [N/m] and damping ``C_b`` [N s/m].
+mb : ndarray, shape (N,)
+    Ballast masses ``M_b`` [kg].
+kf, cf : ndarray, shape (N,)
+    Subgrade stiffness ``K_f`` [N/m] and damping ``C_f`` [N s/m].
+kw, cw : ndarray, shape (N - 1,)
+    Shear stiffness ``K_w`` [N/m] and damping ``C_w`` [N s/m] between neighbouring ballast
+    masses.
+two_layer : bool
+    No ballast masses (pad, sleeper, one support layer).
+"""
 
 #: What the compiled kernel needs of the track's effective matrix (see module docstring).
 #: Track vectors are stored *transformed*: modal coordinates as they are, the interior sleepers'
@@ -98,10 +120,75 @@ TrackOperator = namedtuple("TrackOperator", [
                      # columns at ballast masses 1 and M - 1 (W_e) and the other columns (W)
     "length",        # rail length l [m]
 ])
+TrackOperator.__doc__ = """What the compiled kernel needs of the track's effective matrix ``S``.
+
+Track vectors are stored transformed (see the module docstring); ``K`` modes, ``N = M + 1``
+sleepers, ``r`` low-rank columns, ``p`` tabulated low-rank responses, ``m + 1`` table points.
+The field-by-field comments in the source say the same in more detail.
+
+Attributes
+----------
+grid, two_layer : bool
+    DST grid solve (else dense matrices); no ballast masses.
+n_sleepers, m_bays : int
+    ``N`` and ``M = N - 1``.
+d, group, coupling, om2 : ndarray, shape (K,)
+    Per mode: ``1 / (a_m + a_k omega_n^2)``, its DST index ``j``, ``c_n``, ``omega_n^2``.
+h, inv11, inv12, inv22, sqrt_tau : ndarray, shape (M,)
+    Per ``j``: the pad in series with the rail, the inverse sleeper/ballast block, and the
+    square root of the rail-to-rail support term.
+end_inv : ndarray, shape (3,)
+    Inverse of an end sleeper's 2 x 2 block.
+run_start, run_length, run_j0, run_step, run_weight : ndarray
+    Modes folding onto ``j`` in runs of consecutive indices.
+kp, cp, kb, cb : float
+    Common pad and ballast stiffness [N/m] and damping [N s/m].
+lam_k, lam_c : ndarray, shape (M,)
+    Ballast chain and subgrade per ``j``, stiffness and damping.
+end_k, end_c : float
+    Subgrade and one shear spring at an end ballast mass.
+end_l, end_r : ndarray, shape (M,)
+    DST-I of the unit vectors at ballast masses 1 and ``M - 1``.
+end_e, end_ck, end_cc : ndarray, shape (4, 4)
+    The chain-end correction and those columns' stiffness and damping.
+u_rows, u_lo, u_hi, ck, cc : ndarray
+    The other low-rank columns ``U`` as rows with their nonzero spans, and their stiffness
+    and damping parts (r, r).
+w_rows, w_lo, w_hi, e_small : ndarray
+    ``S1^-1 U`` as rows with spans, and ``(I + C U^T W)^-1 C`` (r, r).
+flex_e : ndarray, shape (p, p)
+    The low-rank matrix of the wheel flexibility.
+gravity_t : ndarray, shape (n,)
+    Gravity load, transformed [N].
+dense_inv, dense_k, dense_c : ndarray
+    The dense fall-back (1 x 1 on the grid).
+table_step : float
+    Spacing of the tabulated responses [m].
+kernel_value, kernel_slope, flex_table, psi_value, psi_slope : ndarray
+    Tabulated rail and support responses (values then slopes).
+phase_scale : float
+    ``2 pi M / l`` [rad/m].
+extra_tau, extra_slot, extra_k, extra_part, extra_weight : ndarray
+    Modes beyond ``2 M`` in the wheel flexibility.
+length : float
+    Rail length ``l`` [m].
+"""
 
 
 def on_sleeper_grid(x_sleepers: np.ndarray, length: float) -> bool:
-    """True if the sleepers sit at ``i l / M``, ``i = 0..M`` (M >= 2), within 1e-9 l."""
+    """True if the sleepers sit at ``i l / M``, ``i = 0..M`` (M >= 2), within 1e-9 l.
+
+    Parameters
+    ----------
+    x_sleepers : ndarray, shape (N,)
+        Sleeper positions [m].
+    length : float
+        Rail length ``l`` [m].
+
+    Returns
+    -------
+    bool
+    """
     n = len(x_sleepers)
     if n < 3:
         return False
@@ -124,7 +211,19 @@ def _effective_supports(sup: SupportArrays, coeffs):
 
 
 def dense_effective_matrix(sup: SupportArrays, modes: RailModes, coeffs) -> np.ndarray:
-    """Dense ``a_m M + a_c C + a_k K`` of the track (modes, sleepers, ballast masses)."""
+    """Dense ``a_m M + a_c C + a_k K`` of the track (modes, sleepers, ballast masses).
+
+    Parameters
+    ----------
+    sup : SupportArrays
+    modes : RailModes
+    coeffs : tuple of float
+        ``(a_m, a_c, a_k)``: [-], [s], [s^2].
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+    """
     am, _, ak = coeffs
     pe, me, be, fe, we = _effective_supports(sup, coeffs)
     phi = modes.shapes(sup.x)
@@ -292,7 +391,20 @@ def _grid_corrections(sup: SupportArrays, modes: RailModes, refs: dict):
 
 
 def transform(op_or_layout, x: np.ndarray) -> np.ndarray:
-    """Physical <-> stored track vector(s) (the DST-I is its own inverse); axis 0."""
+    """Physical <-> stored track vector(s) (the DST-I is its own inverse); axis 0.
+
+    Parameters
+    ----------
+    op_or_layout : TrackOperator or tuple
+        The operator, or its first four fields ``(grid, two_layer, n_sleepers, m_bays)``.
+    x : ndarray, shape (n, ...)
+        Track vector(s): modes, sleepers, ballast masses.
+
+    Returns
+    -------
+    ndarray
+        A new array of the same shape.
+    """
     grid, two, ns, mb = op_or_layout[:4]
     if not grid:
         return np.array(x, dtype=float, copy=True)
@@ -567,7 +679,17 @@ def _rows(cols: np.ndarray):
 
 
 def solve(op: TrackOperator, x: np.ndarray) -> np.ndarray:
-    """``S^-1 x`` for a physical track vector (modes, sleepers, ballast masses)."""
+    """``S^-1 x`` for a physical track vector (modes, sleepers, ballast masses).
+
+    Parameters
+    ----------
+    op : TrackOperator
+    x : ndarray, shape (n,)
+
+    Returns
+    -------
+    ndarray, shape (n,)
+    """
     from railviz.solver import kernel
 
     return transform(op, kernel.solve_stored(op, transform(op, x)))
