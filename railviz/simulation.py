@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from railviz import newmark, solver
+from railviz import newmark, presets, solver
 from threadpoolctl import ThreadpoolController
 
 from railviz._validation import (
@@ -55,7 +55,7 @@ from railviz.vehicle import STANDARD_GRAVITY, as_train
 
 # SimulationDivergedError (railviz.solver) is importable from here too.
 __all__ = [
-    "simulate", "max_time_step", "run_layout", "fit_track",
+    "simulate", "max_time_step", "run_layout", "fit_track", "shortest_section",
     "initial_state", "measuring_window", "check_run", "run_memory", "RunPlan",
     "band_time_step", "default_time_step", "default_filter_cutoff",
 ]
@@ -306,7 +306,7 @@ def _irregularity_along_paths(irregularity, x0, spacing, count):
     if along is None:
         rolled = spacing * np.arange(count)
         return _irregularity_under_wheels(irregularity, x0[None, :] + rolled[:, None], rolled)
-    z0 = np.asarray(along(x0, spacing, count), dtype=float)
+    z0 = np.array(along(x0, spacing, count), dtype=float)  # a copy: the run writes its row 0
     if not np.all(np.isfinite(z0)):
         raise ValueError("irregularity gave non-finite values under the wheels")
     return z0
@@ -349,6 +349,50 @@ def _resolve_wheel_defects(irregularity, train):
     return CombinedIrregularity(components=tuple(resolved))
 
 
+def _reach(track: Track, train, clearance, lead):
+    """(end distance, lead, reach) of :func:`fit_track`: the reach is the wheel span plus the
+    lead and the end distance [m]."""
+    e = (solver.end_distance(track) if clearance is None
+         else check_positive("clearance", clearance, "m"))
+    e = max(e, track.sleeper_spacing)
+    lead = e if lead is None else check_in_range("lead", lead, 0.0, 1e4, "m")
+    return e, lead, train.wheel_span + lead + e
+
+
+def shortest_section(track: Track, vehicle, clearance: float | None = None, *,
+                     lead: float | None = None, observe=None) -> float:
+    """The shortest length of the section on which the whole train passes the observation
+    points inside the measuring window [m] (:func:`fit_track`'s condition).
+
+    ``2 (wheel span + lead + clearance)`` for the default observation point, mid-length;
+    ``max(observe) + wheel span + lead + clearance`` for given points. :func:`fit_track`
+    rounds it up to whole sleeper bays.
+
+    Parameters
+    ----------
+    track : Track
+    vehicle : Vehicle or Train
+    clearance, lead, observe
+        As in :func:`fit_track` ([m]).
+
+    Returns
+    -------
+    float
+        [m].
+    """
+    train = as_train(vehicle)
+    e, lead, reach = _reach(track, train, clearance, lead)
+    if observe is None:
+        return 2.0 * reach
+    xs = [float(x) for x in np.atleast_1d(observe)]
+    if min(xs) < reach:
+        raise ValueError(
+            f"observe positions must be >= {reach:g} m (wheel span {train.wheel_span:g} m + "
+            f"lead {lead:g} m + clearance {e:g} m) for the whole train to pass them, "
+            f"got {min(xs)!r}")
+    return max(xs) + reach
+
+
 def fit_track(track: Track, vehicle, clearance: float | None = None, *,
               lead: float | None = None, observe=None) -> Track:
     """The track section lengthened, if needed, so that the whole train passes the observation
@@ -379,22 +423,7 @@ def fit_track(track: Track, vehicle, clearance: float | None = None, *,
     -------
     Track
     """
-    train = as_train(vehicle)
-    e = (solver.end_distance(track) if clearance is None
-         else check_positive("clearance", clearance, "m"))
-    e = max(e, track.sleeper_spacing)
-    lead = e if lead is None else check_in_range("lead", lead, 0.0, 1e4, "m")
-    reach = train.wheel_span + lead + e
-    if observe is None:
-        need = 2.0 * reach
-    else:
-        xs = [float(x) for x in np.atleast_1d(observe)]
-        if min(xs) < reach:
-            raise ValueError(
-                f"observe positions must be >= {reach:g} m (wheel span {train.wheel_span:g} m + "
-                f"lead {lead:g} m + clearance {e:g} m) for the whole train to pass them, "
-                f"got {min(xs)!r}")
-        need = max(xs) + reach
+    need = shortest_section(track, vehicle, clearance, lead=lead, observe=observe)
     if track.length >= need - 1e-9:
         return track
     n_bays = int(math.ceil(need / track.sleeper_spacing - 1e-9))
@@ -405,10 +434,53 @@ def fit_track(track: Track, vehicle, clearance: float | None = None, *,
     return track.replace(length=length, mode_count=modes, sleeper_count=None)
 
 
+def _section_for_run(track: Track, train, fit_length, observe, end_distance):
+    """The section a run with the default start and stop uses, and the length it had if it
+    was lengthened (see ``fit_length`` of :func:`simulate`)."""
+    if fit_length is not None and not isinstance(fit_length, (bool, np.bool_)):
+        raise ValueError(f"fit_length must be None, True or False, got {fit_length!r}")
+    fit_length = None if fit_length is None else bool(fit_length)
+    clearance = end_distance or None
+    if fit_length is True:
+        fitted = fit_track(track, train, clearance, observe=observe)
+    elif observe is not None:
+        return track, None  # every wheel must pass the points: checked with the layout
+    elif fit_length is None and presets.is_preset_length(track) and _fits(train, track):
+        # A preset's section is its source's: lengthened by whole bays with the same build-up
+        # until every wheel passes mid-track, with lead-in and lead-out, in the window (a
+        # train that does not even fit on it is refused by the layout, as before).
+        fitted = fit_track(track, train, clearance)
+    else:
+        need = shortest_section(track, train, clearance)
+        if _fits(train, track) and track.length < need - 1e-9:
+            e, lead, _ = _reach(track, train, clearance, None)
+            longer = fit_track(track, train, clearance)
+            raise ValueError(
+                f"length must be >= {need:.4g} m for every wheel of {train.name} to pass "
+                f"mid-track inside the measuring window (2 x (wheel span "
+                f"{train.wheel_span:.4g} m + lead {lead:.4g} m + end distance {e:.4g} m)) [m], "
+                f"got {track.length!r}; fit_length=True lengthens the section by whole "
+                f"sleeper bays (to {longer.length:g} m), start/stop or observe run it as it is")
+        return track, None
+    return fitted, (None if fitted is track else track.length)
+
+
 def measuring_window(positions: np.ndarray, length: float, distance: float):
     """First and last step at which every wheel is at least ``distance`` from both rail ends.
 
-    Returns ``None`` if there is no such step.
+    Parameters
+    ----------
+    positions : ndarray, shape (n_steps + 1, n_wheels)
+        Wheel positions at every step [m].
+    length : float
+        Rail length ``l`` [m].
+    distance : float
+        Least distance from both rail ends [m].
+
+    Returns
+    -------
+    tuple of int or None
+        ``(first, last)`` step, or ``None`` if there is no such step.
     """
     inside = np.all((positions >= distance - 1e-12) & (positions <= length - distance + 1e-12),
                     axis=1)
@@ -594,11 +666,39 @@ MAX_RUN_MEMORY = 2 * 1024**3
 class RunPlan:
     """A run checked by :func:`check_run`: the validated inputs and the run's layout.
 
-    ``x0`` start positions of the wheels [m], ``n_steps`` time steps, ``duration`` [s],
-    ``memory`` estimated peak memory [bytes], ``irregularity`` with wheel-flat radii filled in,
-    ``points`` the observation points, ``end_distance`` the measuring window's distance from the
-    rail ends [m] (``None``: the track's default), ``lengthened`` the original length [m] if the
-    run lengthened the section.
+    Attributes
+    ----------
+    train : Train
+    track : Track
+        The section the run uses (lengthened if ``lengthened`` is set).
+    speed : float
+        [m/s].
+    dt : float
+        Time step [s].
+    gravity : float
+        [m/s^2].
+    filter_cutoff : float or None
+        Low-pass cut-off of the accelerations [Hz].
+    initial : str
+        ``"static"`` or ``"rest"``.
+    settings : NewmarkSettings
+    x0 : ndarray, shape (n_wheels,)
+        Start positions of the wheels [m].
+    n_steps : int
+        Time steps.
+    duration : float
+        [s].
+    memory : int
+        Estimated peak memory [bytes].
+    irregularity : object
+        The irregularity, wheel-flat radii filled in.
+    points : ObservationPoints
+        The observation points.
+    end_distance : float or None
+        The measuring window's distance from the rail ends [m] (``None``: the track's
+        default).
+    lengthened : float or None
+        The section's length before the run lengthened it [m] (``None``: not lengthened).
     """
 
     train: Any
@@ -624,6 +724,18 @@ def run_memory(train, track: Track, n_steps: int) -> int:
 
     On sleepers at ``i l_s`` the structured solve keeps ``O(K + N)`` numbers and a few tables
     of ``64 K`` points; other layouts need the dense inverse and matrices, ``3 n^2``.
+
+    Parameters
+    ----------
+    train : Vehicle or Train
+    track : Track
+    n_steps : int
+        Time steps of the run.
+
+    Returns
+    -------
+    int
+        [bytes].
     """
     train = as_train(train)
     nk, ns, nw = track.n_modes, track.n_sleepers, train.n_wheels
@@ -680,18 +792,24 @@ def check_run(vehicle, track: Track, speed: float, irregularity=None, *,
               filter_cutoff: float | str | None = "auto", gravity: float = STANDARD_GRAVITY,
               settings: newmark.NewmarkSettings | None = None, observe=None,
               start: float | None = None, stop: float | None = None,
-              end_distance: float | None = None) -> RunPlan:
+              end_distance: float | None = None, fit_length: bool | None = None) -> RunPlan:
     """Check a run's inputs as :func:`simulate` does, without running it.
 
-    Same parameters as :func:`simulate`. Also lays out the run: with the default observation
-    point and layout, a section too short for the whole train to pass mid-track inside the
-    measuring window is lengthened (``RunPlan.lengthened``); every wheel must pass every
-    observation point. Chooses the time step and the filter's cut-off when they are not given
+    Also lays out the run: with the default layout, a section too short for the whole train to
+    pass mid-track inside the measuring window is lengthened (``RunPlan.lengthened``) or
+    refused as ``fit_length`` says; every wheel must pass every observation point. Chooses the time step and the filter's cut-off when they are not given
     (:func:`default_time_step`, :func:`default_filter_cutoff`). Checks the ranges, the time step
     against :func:`max_time_step`, that the train fits on the track, the step count and memory limits
     (:data:`MAX_STEPS`, :data:`MAX_RUN_MEMORY`), the wheels of wheel flats and that the
     irregularity is defined (and finite) along the whole run, evaluated at its first and last
     steps. Allocates nothing in proportion to the run.
+
+    Parameters
+    ----------
+    vehicle, track, speed, irregularity, dt, n_modes, initial, filter_cutoff, gravity
+        As in :func:`simulate` (speed [m/s], dt [s], filter_cutoff [Hz], gravity [m/s^2]).
+    settings, observe, start, stop, end_distance, fit_length
+        As in :func:`simulate` (observe, start, stop, end_distance [m]).
 
     Returns
     -------
@@ -728,12 +846,8 @@ def check_run(vehicle, track: Track, speed: float, irregularity=None, *,
         end_distance = check_in_range("end_distance", end_distance, 0.0, 0.5 * track.length,
                                       "m")
     lengthened = None
-    if observe is None and start is None and stop is None and _fits(train, track):
-        # The run itself makes the section long enough for every wheel to pass mid-track,
-        # with lead-in and lead-out, inside the measuring window.
-        fitted = fit_track(track, train, end_distance or None)
-        if fitted is not track:
-            lengthened, track = track.length, fitted
+    if start is None and stop is None:
+        track, lengthened = _section_for_run(track, train, fit_length, observe, end_distance)
     x0, n_steps, duration = run_layout(train, track, speed, dt, start=start, stop=stop)
     if n_steps < 2:
         raise ValueError(f"dt must be well below the run's duration, got {dt!r} [s]")
@@ -784,6 +898,7 @@ def simulate(
     start: float | None = None,
     stop: float | None = None,
     end_distance: float | None = None,
+    fit_length: bool | None = None,
 ) -> Result:
     """Run a vehicle (or a train) over a track at constant speed.
 
@@ -835,6 +950,17 @@ def simulate(
         Least distance of every wheel from the rail ends in the measuring window of the
         maxima [m]; default :func:`railviz.solver.end_distance` (``2 pi`` characteristic
         lengths of the track).
+    fit_length : bool or None, optional
+        What a run with the default start and stop does with a section too short for every
+        wheel to pass mid-track (or the ``observe`` points) from a lead-in before to a lead-out
+        after it, inside the measuring window (:func:`shortest_section`). ``None`` (default):
+        a track preset's section at the preset's own length (the source's section,
+        :func:`railviz.presets.is_preset_length`) is lengthened by whole sleeper bays with the
+        same build-up (:func:`fit_track`; ``Result.description["track"]`` says so); a length
+        you set is run as given, and refused with a ``ValueError`` naming the shortest length
+        that works when it is too short for mid-track. ``True``: any section is lengthened so
+        (also for ``observe`` points). ``False``: no section is lengthened; one too short is
+        refused.
 
     Returns
     -------
@@ -845,7 +971,9 @@ def simulate(
     ValueError
         If any parameter is out of range; the message names it, its value and the range.
     SimulationDivergedError
-        If the integration produces non-finite values; the message names a likely cause.
+        If the integration produces non-finite values; the message names a likely cause. A
+        failed contact iteration (:class:`railviz.solver.ContactSolveError`, a subclass)
+        names the time, the wheel and what failed; the run stops at that step.
     """
     # Multi-threaded BLAS is far slower than one thread for these small products.
     with _blas_libraries().limit(limits=1, user_api="blas"):
@@ -853,7 +981,7 @@ def simulate(
             vehicle, track, speed, irregularity, dt=dt, n_modes=n_modes, initial=initial,
             filter_cutoff=filter_cutoff, gravity=gravity, callback=callback,
             settings=settings, observe=observe, start=start, stop=stop,
-            end_distance=end_distance)
+            end_distance=end_distance, fit_length=fit_length)
         bar = None
         if progress:
             from tqdm.auto import tqdm  # only with a progress bar (tqdm.auto probes for Jupyter)
@@ -864,6 +992,9 @@ def simulate(
             rec = integrator.integrate(run, points, callback=callback, progress=bar)
         except SimulationDivergedError as err:
             cause = _divergence_cause(run.problem, integrator, None)
+            if isinstance(err, solver.ContactSolveError):  # keeps the time, wheel, what failed
+                raise solver.ContactSolveError(f"{err}; likely cause: {cause}", err.time,
+                                               err.step, err.wheel, err.what) from None
             raise SimulationDivergedError(f"{err}; likely cause: {cause}") from None
         finally:
             if bar is not None:
@@ -872,7 +1003,7 @@ def simulate(
 
 
 def _prepare(vehicle, track, speed, irregularity, *, dt, n_modes, initial, filter_cutoff,
-             gravity, callback, settings, observe, start, stop, end_distance):
+             gravity, callback, settings, observe, start, stop, end_distance, fit_length):
     """Check the inputs, lay out the run, assemble the problem and its start state."""
     t_start = _time.perf_counter()
     if callback is not None and not callable(callback):
@@ -880,10 +1011,15 @@ def _prepare(vehicle, track, speed, irregularity, *, dt, n_modes, initial, filte
     plan = check_run(vehicle, track, speed, irregularity, dt=dt, n_modes=n_modes,
                      initial=initial, filter_cutoff=filter_cutoff, gravity=gravity,
                      settings=settings, observe=observe, start=start, stop=stop,
-                     end_distance=end_distance)
+                     end_distance=end_distance, fit_length=fit_length)
     train, track, speed, dt = plan.train, plan.track, plan.speed, plan.dt
     x0, n_steps, irregularity = plan.x0, plan.n_steps, plan.irregularity
     z0 = _irregularity_along_paths(irregularity, x0, speed * dt, n_steps + 1)
+    # The start state is kept per problem, keyed on Z0 under the wheels at the start: that row
+    # evaluated directly, as initial_state does, does not move with the speed (a chirp-z
+    # evaluation of the rows depends on their spacing in the last bits), so a change of speed
+    # finds it again.
+    z0[0] = _irregularity_under_wheels(irregularity, x0[None, :], np.zeros(1))[0]
     problem = solver.assemble(train, track, None, plan.gravity)
     integrator = solver.Integrator(dt, plan.settings)
     _check_conditioning(problem, integrator)
@@ -945,6 +1081,7 @@ def _result(run, points, integrator, rec, options) -> Result:
         converged=bool(stats[3] == 0),
         wall_time=_time.perf_counter() - options["t_start"],
         integration_time=rec.integration_time,
+        pivoted_contact_solves=int(stats[8]),
     )
     irregularity = options["irregularity"]
     describe = getattr(irregularity, "describe", None)
@@ -970,7 +1107,9 @@ def _result(run, points, integrator, rec, options) -> Result:
             "vehicle": train.name,
             "track": track.name if options["lengthened"] is None else (
                 f"{track.name} (lengthened from {options['lengthened']:g} to {track.length:g} m "
-                f"for every wheel to pass mid-track in the measuring window)"),
+                f"for every wheel to pass "
+                f"{'the observation points' if options['observe_given'] else 'mid-track'} in "
+                f"the measuring window)"),
             "irregularity": describe() if callable(describe) else (
                 "none" if irregularity is None else type(irregularity).__name__),
             "initial": options["initial"],
