@@ -3,7 +3,8 @@
 Starts ``railviz app`` on a free loopback port (or uses ``--url``; the server start, which
 loads the compiled kernels in the workers, is timed separately), then times in the browser:
 
-- the first page: from opening the URL until the default case's key numbers and plots show;
+- the first page: from opening the URL until the default case's key numbers and plots show
+  (timed in the page, from the start of its navigation, until Bokeh has drawn every figure);
 - a slider change: one step of the speed slider (keyboard), from the key press until the page
   shows the key numbers of the new speed, the plotted data has changed and the busy indicator
   is off, timed in the page itself (target: 0.5 s on a quiet machine); the part of it that is
@@ -135,14 +136,39 @@ def _step(page, css_class: str, key: str, expect: str, data_changes: bool) -> fl
     return (done - press) / 1000.0
 
 
+# In the page, from the start of its navigation: the animation frame after the first one in
+# which the key numbers and the plotted data are in the page's models and every root view of
+# Bokeh has finished rendering (its figures drawn). What the page does after that (it loads its
+# panes' style sheets once, a whole-page layout) is not part of its first view.
+JS_FIRST_VIEW = """(() => {
+  window.__rv_first = null;
+  const maxima = %s;
+  const shown = () => {
+    const B = window.Bokeh;
+    if (!B || !B.documents || !B.documents.length || !B.index || !B.index.roots) return false;
+    const roots = [...B.index.roots];
+    if (!roots.length || !roots.every(v => v.has_finished())) return false;
+    const models = B.documents.flatMap(d => [...d.all_models]);
+    return models.some(m => (m.css_classes || []).includes('rv-summary-pane') && (m.text || '').includes('rv-value'))
+           && maxima().length >= 5;
+  };
+  const frame = () => {
+    if (shown()) { requestAnimationFrame(() => { window.__rv_first = performance.now(); }); return; }
+    requestAnimationFrame(frame);
+  };
+  requestAnimationFrame(frame);
+})()""" % JS_TIME_MAXIMA
+
+
 def _open_page(browser, url: str):
-    """A new page on ``url`` and the seconds until its key numbers and plots show."""
+    """A new page on ``url`` and the seconds, timed in the page from the start of its
+    navigation, until its key numbers and plots show."""
     page = browser.new_page(viewport={"width": 1500, "height": 1100})
-    start = time.perf_counter()
+    page.add_init_script(script=JS_FIRST_VIEW)
     page.goto(url, timeout=120_000)
     page.locator(".rv-summary .rv-value").first.wait_for(timeout=120_000)
-    page.wait_for_function(f"() => ({JS_TIME_MAXIMA})().length >= 5", timeout=120_000)
-    return page, time.perf_counter() - start
+    page.wait_for_function("() => window.__rv_first !== null", timeout=120_000)
+    return page, page.evaluate("() => window.__rv_first") / 1000.0
 
 
 def measure(url: str, rounds: int, chromium: str, screenshot: str | None = None, settle: float = 0.3) -> dict:
