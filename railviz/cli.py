@@ -27,7 +27,6 @@ from railviz._warnings import one_line
 from railviz.app import _cli as app_cli
 from railviz.parameters import SPEED, field_info
 from railviz.sensitivity import _cli as sensitivity_cli
-from railviz.simulation import shortest_section
 from railviz.studies import _cli as study_cli
 from railviz.units import kmh_to_m_s, m_s_to_kmh
 
@@ -84,7 +83,7 @@ def _observe_list(text):
 
 
 #: The simulate() parameters an error may name, as the options that set them.
-_OPTION_OF = {"start": "--start", "stop": "--stop", "end_distance": "--end-distance",
+_OPTION_OF = {"length": "--track-length", "start": "--start", "stop": "--stop", "end_distance": "--end-distance",
               "observe": "--observe", "dt": "--dt", "filter_cutoff": "--filter",
               "spacing": "--spacing", "n_modes": "--modes", "spectrum": "--irregularity"}
 
@@ -96,7 +95,10 @@ def _in_option_words(message: str) -> str:
     """
     head, sep, rest = message.partition(" ")
     name = head.partition("[")[0]
-    return f"{_OPTION_OF[name]}{sep}{rest}" if name in _OPTION_OF else message
+    message = f"{_OPTION_OF[name]}{sep}{rest}" if name in _OPTION_OF else message
+    # the remedies a refused section length names, as options
+    return message.replace("fit_length=True", "--fit-length").replace("start/stop or observe",
+                                                                      "--start/--stop or --observe")
 
 
 def _filter_option(value):
@@ -107,58 +109,37 @@ def _filter_option(value):
 
 
 def _run_simulation(args):
-    """The run the options ask for: (result, note on a lengthened section)."""
+    """The run the options ask for."""
     _SPEED_KMH.check(args.speed_kmh)
     vehicle = presets.vehicle(args.vehicle)
     track = presets.track(args.track)
     train = railviz.Train.of(vehicle, args.vehicles, args.spacing)
-    observe = _observe_list(args.observe)
-    fitted = ""
-    default_layout = args.start is None and args.stop is None
     if args.track_length is not None:
         track = track.replace(length=args.track_length, mode_count=None)
-        if default_layout and observe is None and not args.fit_length:
-            _check_track_length(track, train, args)
-    if default_layout and (args.fit_length or (args.vehicles > 1 and args.track_length is None)):
-        # A whole train needs a longer section than the paper's: extend the preset (or, asked
-        # with --fit-length, the given section) by whole sleeper bays (same build-up) until
-        # every wheel passes the observation points.
-        longer = railviz.fit_track(track, train, observe=observe)
-        if longer.length != track.length:
-            fitted = (f" (lengthened from {track.length:g} to {longer.length:g} m for every "
-                      "wheel to pass the observation points)")
-        track = longer
-    result = railviz.simulate(
+    # --fit-length lengthens any section, and a whole train gets the preset's section
+    # lengthened by whole sleeper bays (to the --observe points too); a --track-length is run
+    # as given, or refused if too short.
+    if args.fit_length or (args.vehicles > 1 and args.track_length is None):
+        fit_length = True
+    else:
+        fit_length = False if args.track_length is not None else None
+    return railviz.simulate(
         train, track, kmh_to_m_s(args.speed_kmh), _irregularity_from_args(args), dt=args.dt,
         n_modes=args.modes, initial=args.initial, filter_cutoff=_filter_option(args.filter),
-        progress=not args.quiet, observe=observe, start=args.start, stop=args.stop,
-        end_distance=args.end_distance,
+        progress=not args.quiet, observe=_observe_list(args.observe), start=args.start, stop=args.stop,
+        end_distance=args.end_distance, fit_length=fit_length,
     )
-    return result, fitted
-
-
-def _check_track_length(track, train, args):
-    """Refuse a ``--track-length`` too short for every wheel to pass mid-track in the
-    measuring window (as ``simulate`` does), in the options' words."""
-    need = shortest_section(track, train, args.end_distance or None)
-    if track.length < need - 1e-9:
-        longer = railviz.fit_track(track, train, args.end_distance or None)
-        raise CliError(
-            f"--track-length must be >= {need:.4g} m for every wheel of {train.name} to pass "
-            f"mid-track inside the measuring window [m], got {args.track_length!r}; add "
-            f"--fit-length to lengthen the section by whole sleeper bays (to {longer.length:g} "
-            f"m), or give --start/--stop or --observe to run it as it is")
 
 
 def _cmd_simulate(args) -> int:
     try:
-        result, fitted = _run_simulation(args)
+        result = _run_simulation(args)
     except ValueError as exc:
         raise CliError(_in_option_words(str(exc))) from None
     if args.out:
         atomic_write_csv(args.out, result.to_dataframe())
     print(f"railviz {railviz.__version__}: {result.description['vehicle']} on "
-          f"{result.description['track']}{fitted} at {args.speed_kmh:g} km/h, irregularity: "
+          f"{result.description['track']} at {args.speed_kmh:g} km/h, irregularity: "
           f"{result.description['irregularity']}")
     for note in result.description["resolution"]:
         print(f"  note: {note}")

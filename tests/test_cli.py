@@ -1,4 +1,5 @@
 import argparse
+import re
 import subprocess
 import sys
 
@@ -6,6 +7,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+import railviz
+from railviz import presets
 from railviz.cli import build_parser, main
 
 
@@ -156,6 +159,17 @@ def test_the_command_shows_each_warning_once_on_one_line_as_a_collector_keeps_it
     err = capsys.readouterr().err
     assert kept == ["the rail pad is stiff; the run goes on"]
     assert err == f"railviz: warning: {kept[0]}\n"
+
+
+def test_a_train_with_an_end_distance_runs_on_a_section_lengthened_for_both(capsys):
+    # the section must be long enough for the train, its lead-in and lead-out and the 10 m kept
+    # from the rail ends: lengthened once, for all of them
+    code = main(["simulate", "--vehicles", "2", "--end-distance", "10", "--quiet"])
+    out = capsys.readouterr().out
+    assert code == 0
+    longer = float(re.search(r"lengthened from 64.35 to ([0-9.]+) m", out).group(1))
+    assert longer >= railviz.simulation.shortest_section(
+        presets.track("alcamo-marsala"), railviz.Train.of(presets.vehicle("ALn688"), 2), 10.0)
 
 
 def test_fit_length_lengthens_a_given_track_length(capsys):
