@@ -5,6 +5,7 @@ from __future__ import annotations
 import multiprocessing
 import threading
 import time
+import warnings
 
 import pytest
 
@@ -46,7 +47,7 @@ class Inbox:
 @pytest.fixture(scope="module")
 def pool():
     # Any run above the default case's work counts as heavy, so HEAVY is heavy and LIGHT light.
-    p = RunPool(workers=2, budget=RunBudget(heavy_work=1.0e7), cache_size=4).start(wait=True)
+    p = RunPool(workers=2, budget=RunBudget(heavy_work=1.0e7), cache_size=4).start(wait=True, timeout=300)
     yield p
     p.shutdown()
 
@@ -67,16 +68,25 @@ def test_every_worker_process_runs_the_warm_up(pool):
     assert pool.ready.is_set() and pool.warm_workers == pool.workers == 2
 
 
-def test_a_failed_warm_up_leaves_a_working_process(monkeypatch):
+def test_a_failed_warm_up_is_counted_and_leaves_a_working_process(monkeypatch):
     def fails():
         raise MemoryError("no room")
 
     monkeypatch.setattr(worker, "warm_up", fails)
     monkeypatch.setattr(worker, "_CANCEL", None)
     monkeypatch.setattr(worker, "_DEFAULT", None)
-    warmed = multiprocessing.Value("i", 0)
-    worker.init(None, warmed)  # logs one line, does not raise: the process still takes jobs
-    assert warmed.value == 1 and worker.default_outcome() is None
+    counts = multiprocessing.Array("i", 2)
+    with warnings.catch_warnings():  # the initializer sets a filter for its own process
+        worker.init(None, counts)  # logs one line, does not raise: the process still takes jobs
+    assert counts[:] == [1, 1] and worker.default_outcome() is None
+    assert worker.run_job(None, LIGHT).ok  # what the pool would hand it next
+
+
+def test_a_pool_shut_down_while_it_starts_is_ready_at_once():
+    pool = RunPool(workers=2)
+    pool.start(wait=False)
+    pool.shutdown()
+    assert pool.ready.wait(60)  # not the start's 900 s
 
 
 def test_a_light_run_is_answered_while_heavy_ones_hold_the_other_worker(pool):

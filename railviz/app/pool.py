@@ -70,7 +70,7 @@ class RunPool:
     Attributes
     ----------
     ready : threading.Event
-        Set once every worker has loaded the kernels (see :meth:`start`).
+        Set once every worker's warm-up has ended (see :meth:`start`).
     """
 
     def __init__(self, workers: int = 2, budget: RunBudget = DEFAULT_BUDGET, cache_size: int = 8):
@@ -82,7 +82,7 @@ class RunPool:
         # Workers start from a fork server that imported only railviz (not the web server).
         self._ctx.set_forkserver_preload(["railviz.app.worker"])
         self._cancel = self._ctx.RawArray("b", self.workers)
-        self._warmed = self._ctx.Value("i", 0)
+        self._warm_counts = self._ctx.Array("i", 2)  # replaced with each set of processes
         self._free = list(range(self.workers))
         self._lock = threading.RLock()
         self._waiting: dict[tuple, _Job] = {}
@@ -100,14 +100,17 @@ class RunPool:
         return self._executor is not None
 
     def _new_executor(self):
+        # Fresh counts for each set of processes: [warm-ups ended, of which failed].
+        self._warm_counts = self._ctx.Array("i", 2)
         return ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx,
-                                   initializer=worker.init, initargs=(self._cancel, self._warmed))
+                                   initializer=worker.init, initargs=(self._cancel, self._warm_counts))
 
     @property
     def warm_workers(self) -> int:
-        """Worker processes that have run their warm-up so far, replacements of dead ones
-        included [-]."""
-        return self._warmed.value
+        """Worker processes of the present set that have warmed up (replacements of dead ones
+        included; a failed warm-up does not count) [-]."""
+        ended, failed = self._warm_counts[:]
+        return ended - failed
 
     def start(self, wait: bool = True, timeout: float = 900.0) -> "RunPool":
         """Start the workers and load the compiled kernels in each (runs the default case).
@@ -116,7 +119,9 @@ class RunPool:
         (:func:`worker.init`). One process starts first: on a machine without numba's cache it
         compiles the kernels and writes the cache, which the others then load (a few seconds)
         instead of compiling the same code at the same time. Its default case goes into the
-        cache of finished runs.
+        cache of finished runs. :attr:`ready` is set when every worker's warm-up has ended
+        (one that failed logs a line; its first run then loads what it needs), or a worker
+        died, or after ``timeout``.
 
         Parameters
         ----------
@@ -125,14 +130,18 @@ class RunPool:
         timeout : float
             Longest wait for the workers [s].
         """
+        self.ready.clear()
         with self._lock:
             if self._executor is None:
                 self._executor = self._new_executor()
-            executor = self._executor
+            executor, counts = self._executor, self._warm_counts
         deadline = time.monotonic() + timeout
 
-        def all_warm() -> None:
-            while self._warmed.value < self.workers and time.monotonic() < deadline:
+        def all_warm(others) -> None:
+            while counts[0] < self.workers and time.monotonic() < deadline:
+                if any(f.done() and f.exception() is not None for f in others):
+                    log.error("a dashboard worker died while it warmed up; the pool starts new ones when needed")
+                    break
                 time.sleep(0.05)
             self.ready.set()
 
@@ -148,11 +157,11 @@ class RunPool:
             try:
                 # As many at once as there are workers: whether or not the first is idle yet,
                 # the executor then starts every other process now, not at a visitor's run.
-                for _ in range(self.workers if self.workers > 1 else 0):
-                    executor.submit(worker.default_outcome)
+                others = [executor.submit(worker.default_outcome) for _ in range(self.workers if self.workers > 1 else 0)]
             except RuntimeError:  # shut down meanwhile
-                pass
-            threading.Thread(target=all_warm, daemon=True, name="railviz-warm-up").start()
+                self.ready.set()
+                return
+            threading.Thread(target=all_warm, args=(others,), daemon=True, name="railviz-warm-up").start()
 
         executor.submit(worker.default_outcome).add_done_callback(first_done)
         if wait:

@@ -30,7 +30,7 @@ _DEFAULT: RunOutcome | None = None  # the default case's compact outcome, from t
 log = logging.getLogger("railviz.app")
 
 
-def init(cancel_flags, warmed=None) -> None:
+def init(cancel_flags, warm_counts=None) -> None:
     """Worker initializer: keep the shared cancel flags, then :func:`warm_up`.
 
     Every process of the pool runs this once before it takes a job, a process started in place
@@ -42,23 +42,26 @@ def init(cancel_flags, warmed=None) -> None:
     cancel_flags : multiprocessing.RawArray
         One int8 flag per job slot; a run stops at its next progress callback once its
         slot's flag is set.
-    warmed : multiprocessing.Value, optional
-        A shared count [-], raised by one when this process's warm-up has ended (failed too).
+    warm_counts : multiprocessing.Array, optional
+        Two shared counts [-]: warm-ups ended, and of those failed; this process adds its own.
     """
     global _CANCEL
     _CANCEL = cancel_flags
     # numba's hints for its developers (shown while it compiles) are no message for the
     # server's console.
     warnings.simplefilter("ignore", NumbaPerformanceWarning)
+    failed = 0
     try:
         warm_up()
     except Exception as exc:  # noqa: BLE001 - a failed warm-up only costs the first run time
+        failed = 1
         log.error("a worker's warm-up failed (%s: %s); its first run loads what it needs",
                   type(exc).__name__, exc)
     finally:
-        if warmed is not None:
-            with warmed.get_lock():
-                warmed.value += 1
+        if warm_counts is not None:
+            with warm_counts.get_lock():
+                warm_counts[0] += 1
+                warm_counts[1] += failed
 
 
 def _callback(slot: int | None, budget: RunBudget):
