@@ -606,9 +606,21 @@ def test_a_superseded_receptance_stops_between_its_parts(monkeypatch):
     from railviz.app import worker
 
     settings = dict(SimulationControls().settings(), position="midspan", fmin_Hz=50.0, fmax_Hz=1500.0, points=20)
-    monkeypatch.setattr(worker, "_CANCEL", [1])  # slot 0's flag set by a newer request
+    flags = [0]
+    computed = []
+    receptance = railviz.receptance
+
+    def superseded_after_the_first(*args, **kwargs):
+        computed.append(kwargs.get("rail_model"))
+        flags[0] = 1  # a newer request sets slot 0's flag while this part runs
+        return receptance(*args, **kwargs)
+
+    monkeypatch.setattr(worker, "_CANCEL", flags)
+    monkeypatch.setattr(railviz, "receptance", superseded_after_the_first)
     assert worker.receptance_job(0, settings) is None
-    assert isinstance(worker.receptance_job(None, settings), dict)  # a job without a slot runs
+    assert computed == ["euler"]  # the Timoshenko rail was not computed
+    flags[0] = 0
+    assert isinstance(worker.receptance_job(None, settings), dict)  # a job without a slot runs on
 
 
 def test_app_command_defaults_to_this_machine_and_refuses_bad_options(capsys):
