@@ -335,7 +335,10 @@ def is_preset_length(track: Track) -> bool:
 
     The presets' lengths are those of the sources' sections (64.35 m, 30 m), which
     :func:`railviz.simulate` lengthens by whole sleeper bays when a train needs more; a length
-    set by the user (``replace(length=...)``, a track made by hand) is run as given.
+    set by the user (``replace(length=...)``, a track made by hand) is run as given. A Track
+    does not record who set its length: one set to exactly the preset's own counts as the
+    preset's (pass ``fit_length=False`` to :func:`railviz.simulate` to run it as given; the
+    command line does so for any ``--track-length``).
 
     Parameters
     ----------
