@@ -140,7 +140,8 @@ class RunPool:
         def all_warm(others) -> None:
             while counts[0] < self.workers and time.monotonic() < deadline:
                 if any(f.done() and f.exception() is not None for f in others):
-                    log.error("a dashboard worker died while it warmed up; the pool starts new ones when needed")
+                    log.error("a dashboard worker died while it warmed up; "
+                              "the pool starts new ones when needed")
                     break
                 time.sleep(0.05)
             self.ready.set()
@@ -157,7 +158,8 @@ class RunPool:
             try:
                 # As many at once as there are workers: whether or not the first is idle yet,
                 # the executor then starts every other process now, not at a visitor's run.
-                others = [executor.submit(worker.default_outcome) for _ in range(self.workers if self.workers > 1 else 0)]
+                others = [executor.submit(worker.default_outcome)
+                          for _ in range(self.workers if self.workers > 1 else 0)]
             except RuntimeError:  # shut down meanwhile
                 self.ready.set()
                 return
@@ -269,7 +271,7 @@ class RunPool:
             The dashboard session's id.
         kind : str, optional
             The queue of that session: ``"run"``, ``"pin"``, ``"sweep"``, ``"receptance"`` or
-            ``"csv"`` (None for :meth:`cancel`: every queue).
+            ``"csv"``; None: every queue.
         """
         with self._lock:
             keys = [k for k in set(self._waiting) | set(self._running)
