@@ -495,15 +495,20 @@ def test_newton_contact_solves_hertz_with_an_indefinite_flexibility():
     assert np.allclose(p, target, rtol=1e-9)
 
 
-def test_newton_contact_names_the_wheel_of_a_non_finite_compression():
+@pytest.mark.parametrize("z0_bad", [np.nan, np.inf, -np.inf])
+def test_newton_contact_names_the_wheel_of_a_non_finite_compression(z0_bad):
+    """NaN and either infinity (z0 = +inf: compression -inf, not a wheel off the rail; z0 =
+    -inf: compression +inf, not a singular system) are a bad compression at that wheel."""
     hertz = np.full(4, 1e11)
     flex = 1e-9 * np.eye(4)
-    z0 = np.array([0.0, 0.0, np.nan, 0.0])
+    z0 = np.array([0.0, 0.0, z0_bad, 0.0])
     out = kernel.newton_contact(np.full(4, 1e-4), flex, hertz, z0, np.zeros(4), 1e-6, 50)
     assert out[1:3] == (kernel.NEWTON_BAD_COMPRESSION, 2)
 
 
-def test_failed_contact_iteration_stops_the_run_naming_time_and_wheel(c62a, short_track):
+@pytest.mark.parametrize("z0_bad", [np.nan, np.inf, -np.inf])
+def test_failed_contact_iteration_stops_the_run_naming_time_and_wheel(c62a, short_track,
+                                                                      z0_bad):
     """A non-finite irregularity under one wheel at one step (what a corrupted profile fed
     straight to the integrator would give) stops the run there with an error, not NaN."""
     train = railviz.Train(vehicles=(c62a,))
@@ -512,7 +517,7 @@ def test_failed_contact_iteration_stops_the_run_naming_time_and_wheel(c62a, shor
     x0, _, _ = run_layout(train, short_track, 20.0, 1e-4)
     u0, v0, _ = initial_state(train, short_track, 20.0, problem=problem)
     z0 = np.zeros((301, 4))
-    z0[250, 3] = np.nan
+    z0[250, 3] = z0_bad
     run = solver.Run(problem, x0, 20.0, z0, u0, v0)
     points = solver.ObservationPoints.on(short_track, [0.5 * short_track.length])
     with pytest.raises(solver.ContactSolveError,

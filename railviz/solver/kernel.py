@@ -780,12 +780,12 @@ def _newton_system(zfree, flex, hertz, z0row, p, resid, deriv, jac):
     _compression(zfree, flex, z0row, p, resid)
     for a in range(nw):
         d = resid[a]
-        if d > 0.0:
+        if d > 0.0 and d < math.inf:
             sq = math.sqrt(d)
             resid[a] = p[a] - hertz[a] * d * sq
             deriv[a] = 1.5 * hertz[a] * sq
         else:
-            if bad < 0 and not d <= 0.0:  # NaN
+            if bad < 0 and not abs(d) < math.inf:  # NaN or +-inf
                 bad = a
             resid[a] = p[a]
             deriv[a] = 0.0
@@ -802,8 +802,6 @@ def _newton_contact(zfree, flex, hertz, z0row, p, tol, max_iter, resid, deriv, j
 
     Returns ``(iterations, outcome, wheel, pivoted)``: the outcome one of ``NEWTON_*``, the
     wheel it concerns on a failure (else -1), and how many steps needed the pivoted solve.
-    An infinite compression counts as not finite (``d > 0`` with ``d ** 1.5`` infinite makes
-    the step NaN, caught below).
     """
     nw = p.shape[0]
     pivoted = 0
