@@ -64,8 +64,9 @@ class SolverReport:
     integration_time : float
         Wall-clock time of the time-stepping loop alone [s].
     pivoted_contact_solves : int
-        Newton steps whose linear system met a pivot below 1/2 without pivoting (which a
-        positive definite flexibility never gives) and was solved with partial pivoting.
+        Contact Newton iterations, summed over all time steps, whose linear system met a
+        pivot below 1/2 without pivoting (which a positive definite flexibility never gives)
+        and was solved again with partial pivoting.
     """
 
     steps: int

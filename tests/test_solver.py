@@ -459,6 +459,36 @@ def test_contact_solve_pivots_when_it_must(matrix):
     assert np.allclose(m @ y, x, rtol=0.0, atol=1e-13)
 
 
+@pytest.mark.parametrize("matrix", [
+    [[1.0, 1e10], [1e10, 1.0]],              # guard trips at column 1, multiplier 1e10 before
+    [[1.0, 3e9, 0.0], [2e9, 1.0, 1.0], [0.0, 1.0, 2.0]],
+])
+def test_contact_solve_that_pivots_is_as_accurate_as_a_dense_solve(matrix):
+    """Pivoting only from the column where the guard trips keeps the huge multipliers of the
+    columns before it (relative error ~1e-7 for the first matrix); solving afresh with
+    pivoting from the first column is accurate to rounding."""
+    m = np.array(matrix)
+    x = np.arange(1.0, len(m) + 1.0)
+    y = x.copy()
+    assert kernel.small_solve(m.copy(), y) == -2
+    exact = np.linalg.solve(m, x)
+    assert np.allclose(y, exact, rtol=1e-14, atol=0.0)
+
+
+def test_newton_step_that_pivots_is_as_accurate_as_a_dense_solve():
+    """One Newton step whose Jacobian I + D F is [[1, 1.5e10], [1.5e10, 1]] (a flexibility
+    with zero diagonal: not definite) equals the step of a dense solve to rounding."""
+    hertz = np.full(2, 1e11)                                   # [N/m^1.5]
+    zfree = np.array([1e-4, 1e-4])                             # [m]
+    flex = np.array([[0.0, 10.0], [10.0, 0.0]])                # [m/N]
+    p = np.zeros(2)
+    out = kernel.newton_contact(zfree, flex, hertz, np.zeros(2), p, 0.0, 1)
+    assert out[1:] == (kernel.NEWTON_NOT_CONVERGED, -1, 1)     # one step, pivoted
+    jac = np.eye(2) + np.diag(1.5 * hertz * np.sqrt(zfree)) @ flex
+    resid = -hertz * zfree ** 1.5                              # at P = 0
+    assert np.allclose(p, -np.linalg.solve(jac, resid), rtol=1e-14, atol=0.0)
+
+
 def test_contact_solve_of_a_positive_definite_jacobian_does_not_pivot():
     rng = np.random.default_rng(3)
     a = rng.normal(size=(6, 6))

@@ -654,7 +654,7 @@ def _track_flexibility(op, rail, xw, sk, flex, work, per_run, pairs):
 #: Smallest pivot the unpivoted elimination accepts. The contact Jacobian ``I + D F``
 #: (``D >= 0`` diagonal, ``F`` the symmetric positive definite flexibility) has the pivots of
 #: ``I + D^1/2 F D^1/2``, each at least 1; one below this means that assumption broke (an
-#: indefinite flexibility, an overflow), and the elimination goes on with pivoting.
+#: indefinite flexibility, an overflow), and the system is solved afresh with pivoting.
 PIVOT_FLOOR = 0.5
 
 #: Outcome of :func:`_newton_contact` (``stats[6]`` of :func:`advance` on a failure).
@@ -664,20 +664,18 @@ NEWTON_BAD_COMPRESSION, NEWTON_BAD_STEP, NEWTON_SINGULAR = 2, 3, 4
 
 
 @numba.njit(**_NB)
-def _eliminate_pivoted(m, x, c0):
-    """Forward elimination of columns ``c0..n-1`` with partial (row) pivoting, in place.
+def _eliminate_pivoted(m, x):
+    """Forward elimination of ``m y = x`` with partial (row) pivoting, in place.
 
-    The columns before ``c0`` are already eliminated, so what is left is a system of its own
-    (the Schur complement) and pivoting within it is exact. Kept out of line: the normal path
-    never calls it. Returns -1, or the column whose largest remaining entry is zero or not
-    finite (``m`` singular to working precision, or holding NaN).
+    Kept out of line: the normal path never calls it. Returns -1, or the column whose largest
+    remaining entry is zero or not finite (``m`` singular to working precision, or holding NaN).
     """
     n = x.shape[0]
     scale = 0.0
     for r in range(n):
         for k in range(n):
             scale = max(scale, abs(m[r, k]))
-    for c in range(c0, n):
+    for c in range(n):
         best, at = abs(m[c, c]), c
         for r in range(c + 1, n):
             if abs(m[r, c]) > best:
@@ -699,47 +697,48 @@ def _eliminate_pivoted(m, x, c0):
 
 
 @numba.njit(inline="always", **_NB)
-def _small_solve(m, x):
-    """Solve ``m y = x`` by Gaussian elimination, in place: ``x`` becomes ``y``, ``m`` is
-    overwritten.
+def _eliminate_guarded(m, x):
+    """Forward elimination of ``m y = x`` without pivoting, in place, while every pivot is at
+    least :data:`PIVOT_FLOOR` and finite (always, for a positive definite flexibility: two
+    comparisons per pivot).
 
-    Without pivoting while every pivot is at least :data:`PIVOT_FLOOR` and finite (always, for
-    a positive definite flexibility: two comparisons per column); from the first other pivot
-    on, with partial pivoting (:func:`_eliminate_pivoted`).
-
-    Returns
-    -------
-    int
-        -1 without pivoting, -2 with; ``c >= 0``: ``m`` is singular (or not finite) at column
-        ``c`` even with pivoting, and ``x`` is not the solution.
+    Returns -1 when done, else the column of the first other pivot: ``m`` and ``x`` are then
+    part-eliminated, and the caller solves the system afresh with :func:`_eliminate_pivoted`
+    (pivoting from that column on only would keep the large multipliers of the columns
+    before it).
     """
     n = x.shape[0]
-    status = -1
     for c in range(n):
         piv = m[c, c]
         if not PIVOT_FLOOR <= piv < math.inf:  # also NaN
-            col = _eliminate_pivoted(m, x, c)
-            if col >= 0:
-                return col
-            status = -2
-            break
+            return c
         for r in range(c + 1, n):
             f = m[r, c] / piv
             if f != 0.0:
                 for k in range(c, n):
                     m[r, k] -= f * m[c, k]
                 x[r] -= f * x[c]
+    return -1
+
+
+@numba.njit(inline="always", **_NB)
+def _back_substitute(m, x):
+    """Solve the upper triangular ``m y = x`` in place: ``x`` becomes ``y``."""
+    n = x.shape[0]
     for c in range(n - 1, -1, -1):
         s = x[c]
         for k in range(c + 1, n):
             s -= m[c, k] * x[k]
         x[c] = s / m[c, c]
-    return status
 
 
 @numba.njit(**_NB)
 def small_solve(m, x):
-    """The contact Newton step's linear solve (:func:`_small_solve`) on its own, for checks.
+    """The contact Newton step's linear solve on its own, for checks.
+
+    Gaussian elimination without pivoting while every pivot is at least :data:`PIVOT_FLOOR`
+    and finite; at the first other pivot, the system is solved afresh from its first column
+    with partial pivoting (the Newton iteration rebuilds it; here a copy is kept).
 
     Parameters
     ----------
@@ -752,9 +751,19 @@ def small_solve(m, x):
     -------
     int
         -1 (no pivoting needed), -2 (pivoted), or the column at which ``m`` is singular or not
-        finite even with pivoting.
+        finite even with pivoting (``x`` is then not the solution).
     """
-    return _small_solve(m, x)
+    m0, x0 = m.copy(), x.copy()
+    status = -1
+    if _eliminate_guarded(m, x) >= 0:
+        m[:, :] = m0
+        x[:] = x0
+        col = _eliminate_pivoted(m, x)
+        if col >= 0:
+            return col
+        status = -2
+    _back_substitute(m, x)
+    return status
 
 
 @numba.njit(inline="always", **_NB)
@@ -809,11 +818,14 @@ def _newton_contact(zfree, flex, hertz, z0row, p, tol, max_iter, resid, deriv, j
         bad = _newton_system(zfree, flex, hertz, z0row, p, resid, deriv, jac)
         if bad >= 0:
             return it + 1, NEWTON_BAD_COMPRESSION, bad, pivoted
-        status = _small_solve(jac, resid)  # resid becomes the Newton step
-        if status != -1:
-            if status >= 0:
-                return it + 1, NEWTON_SINGULAR, status, pivoted
+        if _eliminate_guarded(jac, resid) >= 0:
+            # a pivot below the floor: rebuild the system (cheap) and solve it with pivoting
+            _newton_system(zfree, flex, hertz, z0row, p, resid, deriv, jac)
+            col = _eliminate_pivoted(jac, resid)
+            if col >= 0:
+                return it + 1, NEWTON_SINGULAR, col, pivoted
             pivoted += 1
+        _back_substitute(jac, resid)  # resid becomes the Newton step
         biggest = 0.0
         for a in range(nw):
             step = resid[a]
