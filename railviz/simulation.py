@@ -448,7 +448,7 @@ def _section_for_run(track: Track, train, fit_length, observe, end_distance):
     elif fit_length is None and presets.is_preset_length(track) and _fits(train, track):
         # A preset's section is its source's: lengthened by whole bays with the same build-up
         # until every wheel passes mid-track, with lead-in and lead-out, in the window (a
-        # train that does not even fit on it is refused by the layout, as before).
+        # train that does not even fit on it is refused by the layout).
         fitted = fit_track(track, train, clearance)
     else:
         need = shortest_section(track, train, clearance)
