@@ -57,7 +57,7 @@ from railviz.vehicle import STANDARD_GRAVITY, as_train
 __all__ = [
     "simulate", "max_time_step", "run_layout", "fit_track", "shortest_section",
     "initial_state", "measuring_window", "check_run", "run_memory", "RunPlan",
-    "band_time_step", "default_time_step", "default_filter_cutoff",
+    "band_time_step", "default_time_step", "default_filter_cutoff", "SectionTooShortError",
 ]
 
 #: Fewest time steps per period of the fastest mode that must be resolved (see max_time_step).
@@ -434,6 +434,27 @@ def fit_track(track: Track, vehicle, clearance: float | None = None, *,
     return track.replace(length=length, mode_count=modes, sleeper_count=None)
 
 
+class SectionTooShortError(ValueError):
+    """A section set too short for every wheel to pass mid-track inside the measuring window,
+    refused by a run with the default start and stop.
+
+    Parameters
+    ----------
+    requirement : str
+        The length needed, why, and the length given, in words.
+    shortest : float
+        The shortest length that works [m] (:func:`shortest_section`).
+    fitted : float
+        That length rounded up to whole sleeper bays, what :func:`fit_track` gives [m].
+    remedy : str
+        What the caller can do, appended to the message.
+    """
+
+    def __init__(self, requirement: str, shortest: float, fitted: float, remedy: str):
+        super().__init__(f"{requirement}; {remedy}")
+        self.requirement, self.shortest, self.fitted = requirement, shortest, fitted
+
+
 def _section_for_run(track: Track, train, fit_length, observe, end_distance):
     """The section a run with the default start and stop uses, and the length it had if it
     was lengthened (see ``fit_length`` of :func:`simulate`)."""
@@ -455,12 +476,13 @@ def _section_for_run(track: Track, train, fit_length, observe, end_distance):
         if _fits(train, track) and track.length < need - 1e-9:
             e, lead, _ = _reach(track, train, clearance, None)
             longer = fit_track(track, train, clearance)
-            raise ValueError(
+            raise SectionTooShortError(
                 f"length must be >= {need:.4g} m for every wheel of {train.name} to pass "
                 f"mid-track inside the measuring window (2 x (wheel span "
                 f"{train.wheel_span:.4g} m + lead {lead:.4g} m + end distance {e:.4g} m)) [m], "
-                f"got {track.length!r}; fit_length=True lengthens the section by whole "
-                f"sleeper bays (to {longer.length:g} m), start/stop or observe run it as it is")
+                f"got {track.length!r}", need, longer.length,
+                f"fit_length=True lengthens the section by whole sleeper bays (to "
+                f"{longer.length:g} m), start/stop or observe run it as it is")
         return track, None
     return fitted, (None if fitted is track else track.length)
 

@@ -7,6 +7,7 @@ the whole 64-case study at the paper's settings is marked slow.
 
 import argparse
 import json
+import math
 import textwrap
 from pathlib import Path
 
@@ -15,6 +16,8 @@ import pandas as pd
 import pytest
 from dask import distributed
 
+import railviz
+from railviz import presets
 from railviz.result import ABSOLUTE_OUTPUTS
 from railviz.studies import (
     OUTPUT_COLUMNS,
@@ -79,6 +82,28 @@ def test_case_that_cannot_start_refuses_the_study_before_anything_runs(tmp_path,
         with pytest.raises(StudyDefinitionError, match=rf"cases\[1\] \(case {bad.case_id}\): "
                            + message):
             Study((small_cases[0], bad, small_cases[1]))
+
+
+def test_case_with_a_set_length_too_short_says_what_a_study_can_do(small_cases):
+    """A length a case sets is run as given; too short for every wheel to pass mid-track in
+    the measuring window, the study is refused naming the shortest length and the length in
+    whole sleeper bays, not simulate's fit_length, which a case cannot pass."""
+    preset = presets.track("uic60-rigid-sand")
+    short = Case("ETR500", preset.replace(length=25.2), 30.0, "sncf")
+    train = short.train()
+    need = railviz.simulation.shortest_section(short.resolved_track(), train)
+    bays = math.ceil(need / preset.sleeper_spacing - 1e-9) * preset.sleeper_spacing
+    assert need > 25.2
+    with pytest.raises(StudyDefinitionError) as info:
+        Study((small_cases[0], short))
+    message = str(info.value)
+    assert f"cases[1] (case {short.case_id}): length must be >= {need:.4g} m" in message
+    assert f"raise the track's length to at least {bays:g} m" in message
+    assert "railviz.fit_track(" in message and "fit_length" not in message
+    # the case with the length raised so is accepted; simulate's own message is unchanged
+    Study((short.replace(track=preset.replace(length=bays)),))
+    with pytest.raises(ValueError, match="fit_length=True lengthens"):
+        railviz.simulation.check_run(train, short.resolved_track(), 30.0)
 
 
 def test_local_cluster_gives_the_same_table(tmp_path, small_cases):

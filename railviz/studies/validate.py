@@ -10,7 +10,7 @@ fails on its input; a study with one bad case is refused as a whole, naming the 
 from __future__ import annotations
 
 from railviz._validation import without_file_content
-from railviz.simulation import RunPlan, check_run
+from railviz.simulation import RunPlan, SectionTooShortError, check_run
 from railviz.studies.case import Case
 
 __all__ = ["check_case", "without_file_content"]
@@ -37,5 +37,11 @@ def check_case(case: Case) -> RunPlan:
                          case.build_irregularity(), dt=case.dt, n_modes=case.n_modes,
                          initial=case.initial, filter_cutoff=case.filter_cutoff,
                          observe=case.observe)
+    except SectionTooShortError as exc:
+        # a case cannot ask simulate to lengthen the section: say what a study can do
+        raise ValueError(
+            f"{exc.requirement}; raise the track's length to at least {exc.fitted:g} m (whole "
+            f"sleeper bays), e.g. with railviz.fit_track(track, train) for the case's track "
+            f"and train") from None
     except (ValueError, TypeError, OSError) as exc:
         raise ValueError(without_file_content(str(exc))) from None
