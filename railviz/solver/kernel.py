@@ -663,6 +663,20 @@ NEWTON_CONVERGED, NEWTON_NOT_CONVERGED = 0, 1
 NEWTON_BAD_COMPRESSION, NEWTON_BAD_STEP, NEWTON_SINGULAR = 2, 3, 4
 
 
+@numba.njit(inline="always", **_NB)
+def _eliminate_column(m, x, c):
+    """Subtract multiples of row ``c`` of ``m y = x`` from the rows below it, so that column
+    ``c`` is zero under its pivot ``m[c, c]`` (both eliminations' inner step)."""
+    n = x.shape[0]
+    piv = m[c, c]
+    for r in range(c + 1, n):
+        f = m[r, c] / piv
+        if f != 0.0:
+            for k in range(c, n):
+                m[r, k] -= f * m[c, k]
+            x[r] -= f * x[c]
+
+
 @numba.njit(**_NB)
 def _eliminate_pivoted(m, x):
     """Forward elimination of ``m y = x`` with partial (row) pivoting, in place.
@@ -686,13 +700,7 @@ def _eliminate_pivoted(m, x):
             for k in range(c, n):
                 m[c, k], m[at, k] = m[at, k], m[c, k]
             x[c], x[at] = x[at], x[c]
-        piv = m[c, c]
-        for r in range(c + 1, n):
-            f = m[r, c] / piv
-            if f != 0.0:
-                for k in range(c, n):
-                    m[r, k] -= f * m[c, k]
-                x[r] -= f * x[c]
+        _eliminate_column(m, x, c)
     return -1
 
 
@@ -709,15 +717,9 @@ def _eliminate_guarded(m, x):
     """
     n = x.shape[0]
     for c in range(n):
-        piv = m[c, c]
-        if not PIVOT_FLOOR <= piv < math.inf:  # also NaN
+        if not PIVOT_FLOOR <= m[c, c] < math.inf:  # also NaN
             return c
-        for r in range(c + 1, n):
-            f = m[r, c] / piv
-            if f != 0.0:
-                for k in range(c, n):
-                    m[r, k] -= f * m[c, k]
-                x[r] -= f * x[c]
+        _eliminate_column(m, x, c)
     return -1
 
 
